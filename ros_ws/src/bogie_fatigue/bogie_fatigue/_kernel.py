@@ -50,7 +50,10 @@ with inverse slope ``k_tail``.
 import math
 
 import numpy as np
-from numba import njit
+from llvmlite import ir
+from numba import njit, types
+from numba.core import cgutils
+from numba.extending import intrinsic
 
 # Mean-stress correction codes (mean_stress.MODELS maps names to these).
 MS_NONE = 0
@@ -172,134 +175,224 @@ def _neumaier(s, c, x):
     return t, c
 
 
-ROWS_PER_CALL = 64    # rows per kernel call; the caller guarantees plen + ROWS_PER_CALL < capacity
-TILE_CHANNELS = 1024  # channels counted together over the rows of a call: their state stays in L2
+@intrinsic
+def _prefetch(typingctx, array, index):
+    """Hint the CPU to fetch ``array.flat[index]`` into the caches ahead of use (LLVM
+    ``llvm.prefetch``: read, locality 3, data): the hardware prefetcher alone does not
+    follow a tile's rows, which are a row's length apart."""
+    def codegen(context, builder, signature, args):
+        data = context.make_array(signature.args[0])(context, builder, args[0]).data
+        i8p = ir.IntType(8).as_pointer()
+        i32 = ir.IntType(32)
+        fn = cgutils.get_or_insert_function(builder.module, ir.FunctionType(ir.VoidType(), [i8p, i32, i32, i32]),
+                                            "llvm.prefetch.p0i8")
+        builder.call(fn, [builder.bitcast(builder.gep(data, [args[1]]), i8p), i32(0), i32(3), i32(1)])
+        return context.get_dummy_value()
+    return types.void(array, types.intp), codegen
+
+
+PREFETCH_ROWS = 4     # rows of a tile fetched ahead of the scan
+TILE_CHANNELS = 1024  # channels scanned together over the rows of a block: their direction and the
+                      # previous row stay in L1 while the tile's rows stream through
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def push(block, first_index,
-         pool_v, pool_i, offset, plen, top_v, top_i, dirn, v, Y, start_i,
-         dsum, dcomp, counted, maxrng,
-         with_damage, m, half_at_start,
-         record, rec_ch, rec_v, rec_i, rec_n):
-    """Feed ``block`` (n_samples, n_channels) to channels that have seen at least one sample.
+def scan_reversals(block, prev_row, dirn, dscr, ev_at, ev_val):
+    """First pass over ``block`` (n_samples, n_channels): find the events, check the values.
 
-    Row 0 has global index ``first_index``.  ``v`` (last stored point; the start value
-    in state SINGLE), ``Y`` (range below it; inf with one stored point, -1 in state
-    SINGLE) and ``start_i`` (index of the start point) are kept with the state so that
-    each call starts without touching the pools.  The caller guarantees room:
-    ``plen[c] + n_samples < capacity of c`` and, when recording, a record buffer of at
-    least ``sum(plen) + n_channels * (n_samples + 1)`` rows (each closure removes a
-    stored point; at most one point is stored per sample).  Sample indices (``top_i``,
-    ``pool_i``) are tracked only when ``record`` is true.
-    Recorded cycles: ``rec_ch`` channel, ``rec_v`` (range, mean, count), ``rec_i``
+    The pending point of a channel is always the previous sample (every sample extends,
+    repeats or reverses the current excursion), so a reversal at row s is decided from
+    rows s and s-1 (``prev_row`` before row 0) and the channel's direction alone,
+    independently of the residue.  An *event* is a reversal (the previous sample becomes a
+    turning point) or, in state SINGLE, the first sample that differs from the start value.
+    Per row of a tile of TILE_CHANNELS channels, a branch-free loop (vectorised by the
+    compiler) sets a flag per channel and updates its direction; the flagged channels are
+    then listed from the non-zero flag words, also without branching (events are rare and
+    unpredictable: a branch per channel would cost more than the loop).  Rows are
+    prefetched PREFETCH_ROWS ahead.
+
+    Events are listed tile by tile, row by row (so in time order per channel) as ``ev_at``
+    the flat index ``row * n_channels + channel`` of the sample after the new turning point
+    and ``ev_val`` the turning point's value.  Directions after the block go to the scratch
+    ``dscr`` (float: -1, 0, +1); ``dirn`` and everything else are left untouched, so a block
+    can be refused after this pass.  Returns the number of events (those beyond the
+    buffers' size are counted, not stored: the caller grows the buffers and runs the scan
+    again), or -1 at the first row holding a NaN or an infinity.
+    """
+    n, nc = block.shape
+    cap = ev_at.size
+    flags = np.zeros(TILE_CHANNELS, dtype=np.uint8)
+    words = flags.view(np.uint64)
+    live = np.empty(TILE_CHANNELS // 8, dtype=np.int64)
+    flat = block.reshape(-1)
+    for c in range(nc):
+        dscr[c] = dirn[c]
+    nev = 0
+    for t0 in range(0, nc, TILE_CHANNELS):
+        t1 = min(nc, t0 + TILE_CHANNELS)
+        w = t1 - t0
+        n_words = (w + 7) // 8
+        flags[:] = 0
+        ds = dscr[t0:t1]
+        for s in range(n):
+            if s + PREFETCH_ROWS < n:
+                ahead = (s + PREFETCH_ROWS) * nc + t0
+                for q in range(0, w, 8):
+                    _prefetch(flat, ahead + q)
+            row = block[s, t0:t1]
+            prev = prev_row[t0:t1] if s == 0 else block[s - 1, t0:t1]
+            hit = np.uint8(0)
+            bad = np.uint8(0)
+            for j in range(w):                 # branch-free: vectorised
+                x = row[j]
+                p = prev[j]
+                d = ds[j]
+                up = x > p
+                down = x < p
+                f = (up & (d <= 0.0)) | (down & (d >= 0.0))
+                flags[j] = f
+                hit |= f
+                ds[j] = (1.0 if up else -1.0) if f else d
+                bad |= np.uint8((x - x) != 0.0)
+            if bad:
+                return -1
+            if not hit:
+                continue
+            n_live = 0
+            for k in range(n_words):           # the non-zero flag words
+                live[n_live] = k
+                n_live += words[k] != 0
+            at = s * nc + t0
+            for i in range(n_live):            # their flagged channels: unconditional stores,
+                j0 = 8 * live[i]               # the count advances on a flag (flags past the
+                for j in range(j0, j0 + 8):    # tile's end are 0)
+                    if nev < cap:
+                        ev_at[nev] = at + j
+                        ev_val[nev] = prev[min(j, w - 1)]
+                    nev += flags[j]
+    return nev
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def count_events(last_row, last_row_index, first_index, start, nev, ev_at, ev_val, dscr,
+                 pool_v, pool_i, offset, cap, plen, top_v, top_i, dirn, v, Y, start_i,
+                 dsum, dcomp, counted, maxrng,
+                 with_damage, m, half_at_start,
+                 record, rec_ch, rec_v, rec_i, rec_n):
+    """Second pass: serve the events of ``scan_reversals`` on a block whose row 0 has global
+    index ``first_index``; ``last_row`` is its last row, at ``last_row_index``.
+
+    An event's turning point is stored after the counting loop of ASTM E1049-85 5.4.4 ran
+    with it as the top: closures are decided when an excursion ends (extending the top
+    only lengthens the most recent range X, and the closure test is X >= Y, so the same
+    cycles close in the same order as when the loop runs on every sample).  A channel in
+    state SINGLE (``plen`` = 0, start point in ``v`` and ``start_i``) stores its start
+    point instead.  After the events every channel takes the block's last sample as its
+    pending point and runs the loop with it (item q = nev + c below, nothing stored), so
+    that the state after every block equals that of the batch method on everything pushed
+    so far.
+
+    Items are served from ``start``; the return value is the item where the pool of its
+    channel was full (nothing of that item done: the caller grows the pool and resumes
+    there), or ``nev + n_channels`` when all are done.  When recording, the caller gives
+    a record buffer of at least ``sum(plen) + nev`` rows (each closure removes a stored
+    point).  Sample indices (``top_i``, ``pool_i``) are tracked only when ``record`` is
+    true.  Recorded cycles: ``rec_ch`` channel, ``rec_v`` (range, mean, count), ``rec_i``
     (start index, end index); ``rec_n[0]`` rows used.
     ``half_at_start`` False gives the simplified counting of a repeating history
     (ASTM 5.4.5): the starting-point rule is not applied, every closure is a full cycle.
-
-    Channels are taken in tiles of TILE_CHANNELS (their state stays in the L2 cache);
-    per row, a tight first pass over the tile moves the pending point (storing the old
-    one on a reversal) and lists, without branching, the channels whose counting loop
-    must run (X >= Y) or that are still at their start point (Y = -1 marks them); a
-    second pass serves that list.  The counting loop is written out here rather than
-    called: a call per closure passing the state arrays cost more than the loop itself.
-    Every sample becomes the pending point: an extension, a plateau (equal value) and a
-    reversal all make it the last point of the history.
+    The loop is written once, inline: a helper taking the state arrays costs, per call,
+    more than the loop itself.
     """
-    n, nc = block.shape
-    todo = np.empty(nc, dtype=np.int64)
-    for t0 in range(0, nc, TILE_CHANNELS):
-        t1 = min(nc, t0 + TILE_CHANNELS)
-        for s in range(n):
-            g = first_index + s
-            k = 0
-            for c in range(t0, t1):
-                x = block[s, c]
-                tv = top_v[c]
-                d = dirn[c]
-                if (x - tv) * d < 0.0:         # reversal: the pending point becomes a turning point
-                    L = plen[c]
-                    pool_v[offset[c] + L] = tv
-                    if record:
-                        pool_i[offset[c] + L] = top_i[c]
-                    plen[c] = L + 1
-                    Y[c] = abs(tv - v[c])
-                    v[c] = tv
-                    dirn[c] = -d
-                top_v[c] = x
+    nc = plen.size
+    last = first_index + last_row_index
+    for q in range(start, nev + nc):
+        is_event = q < nev
+        if is_event:
+            c = ev_at[q] % nc
+            tv = ev_val[q]
+            ti = first_index + ev_at[q] // nc - 1  # the turning point is the previous sample
+            if plen[c] >= cap[c]:
+                return q
+        else:
+            c = q - nev
+            tv = last_row[c]
+            ti = last
+            top_v[c] = tv
+            dirn[c] = int(dscr[c])
+        base = offset[c]
+        L = plen[c]
+        if L == 0:                                 # SINGLE: only the start value seen so far
+            if is_event:                           # the start point becomes the first stored point
+                pool_v[base] = v[c]
                 if record:
-                    top_i[c] = g
-                todo[k] = c
-                k += abs(x - v[c]) >= Y[c]
-            for j in range(k):
-                c = todo[j]
-                if dirn[c] == SINGLE:          # only the start point (v, start_i) was known
-                    x = top_v[c]
-                    if x == v[c]:
-                        top_i[c] = start_i[c]  # a plateau at the start keeps the start index
-                    else:
-                        base = offset[c]
-                        pool_v[base] = v[c]
-                        if record:
-                            pool_i[base] = start_i[c]
-                        plen[c] = 1
-                        Y[c] = math.inf
-                        dirn[c] = 1 if x > v[c] else -1
-                else:
-                    # ASTM counting loop while X = |top - v| >= Y (true on entry)
-                    base = offset[c]
-                    L = plen[c]
-                    tv = top_v[c]
-                    ia = 0
-                    ib = 0
-                    while True:
-                        if L == 2 and half_at_start:       # Y holds the starting point: half cycle, drop it
-                            a = pool_v[base]
-                            b = pool_v[base + 1]
-                            w = 0.5
-                            pool_v[base] = b
-                            if record:
-                                ia = pool_i[base]
-                                ib = pool_i[base + 1]
-                                pool_i[base] = ib
-                            L = 1
-                        else:                              # full cycle: drop the peak and valley of Y
-                            a = pool_v[base + L - 2]
-                            b = pool_v[base + L - 1]
-                            w = 1.0
-                            if record:
-                                ia = pool_i[base + L - 2]
-                                ib = pool_i[base + L - 1]
-                            L -= 2
-                        r = abs(a - b)
-                        counted[c] += w
-                        if r > maxrng[c]:
-                            maxrng[c] = r
-                        if with_damage:
-                            dsum[c], dcomp[c] = _neumaier(dsum[c], dcomp[c], cycle_damage(r, 0.5 * (a + b), w, m))
-                        if record:
-                            q = rec_n[0]
-                            rec_ch[q] = c
-                            rec_v[q, 0] = r
-                            rec_v[q, 1] = 0.5 * (a + b)
-                            rec_v[q, 2] = w
-                            rec_i[q, 0] = ia
-                            rec_i[q, 1] = ib
-                            rec_n[0] = q + 1
-                        if L == 0:                         # only in repeated counting: the top is the start again
-                            dirn[c] = SINGLE
-                            Y[c] = -1.0
-                            v[c] = tv
-                            start_i[c] = top_i[c]
-                            break
-                        v[c] = pool_v[base + L - 1]
-                        if L < 2:
-                            Y[c] = math.inf
-                            break
-                        Y[c] = abs(v[c] - pool_v[base + L - 2])
-                        if abs(tv - v[c]) < Y[c]:
-                            break
-                    plen[c] = L
+                    pool_i[base] = start_i[c]
+                plen[c] = 1
+                Y[c] = math.inf
+            elif record:
+                top_i[c] = start_i[c]              # a plateau at the start keeps the start index
+            continue
+        if not is_event and record:
+            top_i[c] = last
+        while abs(tv - v[c]) >= Y[c]:              # counting loop: X >= Y closes Y
+            if L == 2 and half_at_start:           # Y holds the starting point: half cycle, drop it
+                a = pool_v[base]
+                b = pool_v[base + 1]
+                w = 0.5
+                pool_v[base] = b
+                if record:
+                    ia = pool_i[base]
+                    ib = pool_i[base + 1]
+                    pool_i[base] = ib
+                L = 1
+            else:                                  # full cycle: drop the peak and valley of Y
+                a = pool_v[base + L - 2]
+                b = pool_v[base + L - 1]
+                w = 1.0
+                if record:
+                    ia = pool_i[base + L - 2]
+                    ib = pool_i[base + L - 1]
+                L -= 2
+            r = abs(a - b)
+            counted[c] += w
+            if r > maxrng[c]:
+                maxrng[c] = r
+            if with_damage:
+                dsum[c], dcomp[c] = _neumaier(dsum[c], dcomp[c], cycle_damage(r, 0.5 * (a + b), w, m))
+            if record:
+                k = rec_n[0]
+                rec_ch[k] = c
+                rec_v[k, 0] = r
+                rec_v[k, 1] = 0.5 * (a + b)
+                rec_v[k, 2] = w
+                rec_i[k, 0] = ia
+                rec_i[k, 1] = ib
+                rec_n[0] = k + 1
+            if L == 0:                             # only in repeated counting: the top is the start again
+                break
+            v[c] = pool_v[base + L - 1]
+            Y[c] = math.inf if L < 2 else abs(v[c] - pool_v[base + L - 2])
+        if L == 0:
+            if is_event:                           # ... and becomes the first stored point
+                pool_v[base] = tv
+                if record:
+                    pool_i[base] = ti
+                L = 1
+                Y[c] = math.inf
+            else:                                  # ... and the channel is in state SINGLE again
+                dirn[c] = SINGLE
+                Y[c] = -1.0
+                start_i[c] = ti
+            v[c] = tv
+        elif is_event:                             # store the turning point
+            pool_v[base + L] = tv
+            if record:
+                pool_i[base + L] = ti
+            Y[c] = abs(tv - v[c])
+            v[c] = tv
+            L += 1
+        plen[c] = L
+    return nev + nc
 
 
 @njit(cache=True, nogil=True, error_model="numpy")

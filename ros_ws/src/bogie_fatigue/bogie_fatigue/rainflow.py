@@ -85,9 +85,11 @@ class StreamingRainflow:
     ``push(block)`` takes blocks shaped (n_samples, n_channels) of any length (0 and 1
     included).  Memory per channel: the residue storage (8 bytes per turning point, 16
     with ``record_cycles`` which also tracks sample indices; it starts at
-    ``initial_capacity`` points and grows, at least doubling, to keep room for the
-    residue plus the points of one kernel call of ``_kernel.ROWS_PER_CALL`` samples) plus
-    13 scalars; no sample history is kept (see ``memory_bytes``).  A push that would make
+    ``initial_capacity`` points and grows, at least doubling, when a turning point finds
+    it full) plus 13 scalars; no sample history is kept (see ``memory_bytes``).  Working
+    memory of a push, not kept between pushes in use: a direction per channel and 16 bytes
+    per event of the block (reversal or first move; the buffer keeps the largest size a
+    block needed).  A push that would make
     a residue exceed ``max_residue`` points raises :class:`ResidueOverflowError` before
     any state changes.
 
@@ -127,62 +129,90 @@ class StreamingRainflow:
         self._dcomp = np.zeros(n_channels)
         self._counted = np.zeros(n_channels)
         self._maxrng = np.zeros(n_channels)
+        # working memory of one push (not state): directions during the scan, the events
+        self._dscr = np.zeros(n_channels)
+        self._ev_at = np.zeros(4 * n_channels, dtype=np.int64)
+        self._ev_val = np.zeros(4 * n_channels)
         self.n_samples = 0
         self._records = [[] for _ in range(n_channels)] if self.record_cycles else None
 
     # ------------------------------------------------------------------ input
     def push(self, block):
-        """Count the samples of ``block`` (n_samples, n_channels); finite values only."""
+        """Count the samples of ``block`` (n_samples, n_channels); finite values only.
+
+        A block holding a NaN or an infinity raises ValueError and changes nothing.
+        """
         block = np.ascontiguousarray(block, dtype=np.float64)
         if block.ndim != 2 or block.shape[1] != self.n_channels:
             raise ValueError(f"block: expected shape (n_samples, {self.n_channels}), got {block.shape}")
         if block.shape[0] == 0:
             return
-        if not np.isfinite(np.add.reduce(block, axis=None)):
-            bad = np.argwhere(~np.isfinite(block))
-            if bad.size:
-                raise ValueError(f"block: NaN or Inf at sample {bad[0, 0]}, channel {bad[0, 1]}")
         self._check_residue_limit(block)
         self._feed(block, self.n_samples)
         self.n_samples += block.shape[0]
 
     def _feed(self, block, first_index):
-        """Count ``block`` whose first row has global index ``first_index`` (no checks)."""
-        if first_index == 0:   # every channel starts at its first sample (the starting point S)
-            self._top_v[:] = block[0]
+        """Count ``block`` whose first row has global index ``first_index``.
+
+        Two kernel passes: ``scan_reversals`` reads the block once (events, finiteness)
+        without changing the state, ``count_events`` serves the events.
+        """
+        start = first_index == 0
+        prev = block[0] if start else self._top_v
+        if start:
+            block, first_index = block[1:], 1
+        nev = self._scan(block, prev, int(start))
+        if start:      # every channel starts at its first sample (the starting point S)
+            self._top_v[:] = prev
             self._top_i[:] = 0
             self._dirn[:] = _kernel.SINGLE
-            self._v[:] = block[0]
+            self._v[:] = prev
             self._Y[:] = -1.0
             self._start_i[:] = 0
-            block, first_index = block[1:], 1
-        for r0 in range(0, block.shape[0], _kernel.ROWS_PER_CALL):
-            self._run(block[r0:r0 + _kernel.ROWS_PER_CALL], first_index + r0)
-
-    def _run(self, block, first_index):
-        """One kernel call on at most ROWS_PER_CALL rows, after making room for it."""
-        need = self._plen + block.shape[0] + 1
-        short = np.flatnonzero(need > self._cap)
-        if short.size:
-            self._grow(short, need[short])
+        if block.shape[0] == 0:
+            return
         if self.record_cycles:
-            rows = int(self._plen.sum()) + self.n_channels * (block.shape[0] + 1)
+            rows = int(self._plen.sum()) + nev
             rec_ch = np.zeros(rows, dtype=np.int64)
             rec_v = np.zeros((rows, 3))
             rec_i = np.zeros((rows, 2), dtype=np.int64)
         else:
             rec_ch, rec_v, rec_i = _EMPTY_RECORD
         rec_n = np.zeros(1, dtype=np.int64)
-        _kernel.push(block, first_index, self._pool_v, self._pool_i, self._offset, self._plen, self._top_v,
-                     self._top_i, self._dirn, self._v, self._Y, self._start_i, self._dsum, self._dcomp,
-                     self._counted, self._maxrng, self.model is not None, self._m, self._half_at_start,
-                     self.record_cycles, rec_ch, rec_v, rec_i, rec_n)
+        q, done = 0, nev + self.n_channels
+        while q < done:
+            q = _kernel.count_events(block[-1], block.shape[0] - 1, first_index, q, nev, self._ev_at, self._ev_val,
+                                     self._dscr, self._pool_v, self._pool_i, self._offset, self._cap, self._plen,
+                                     self._top_v, self._top_i, self._dirn, self._v, self._Y, self._start_i,
+                                     self._dsum, self._dcomp, self._counted, self._maxrng, self.model is not None,
+                                     self._m, self._half_at_start, self.record_cycles, rec_ch, rec_v, rec_i, rec_n)
+            if q < done:     # the pool of this event's channel is full
+                c = int(self._ev_at[q] % self.n_channels)
+                self._grow(np.array([c]), np.array([self._plen[c] + 1]))
         if self.record_cycles and rec_n[0]:
             k = rec_n[0]
             rows = np.column_stack([rec_v[:k], rec_i[:k]])
             ch = rec_ch[:k]
             for c in np.unique(ch):
                 self._records[c].append(rows[ch == c])
+
+    def _scan(self, block, prev, first_row):
+        """Run ``scan_reversals`` (growing the event buffers as needed); returns the event count.
+
+        Raises ValueError, with nothing changed, when the block or ``prev`` holds a NaN or
+        Inf; ``first_row`` is the row of the caller's block that ``block`` starts at.
+        """
+        if not np.isfinite(prev).all():
+            raise ValueError(f"block: NaN or Inf at sample 0, channel {int(np.flatnonzero(~np.isfinite(prev))[0])}")
+        while True:
+            nev = _kernel.scan_reversals(block, prev, self._dirn, self._dscr, self._ev_at, self._ev_val)
+            if nev < 0:
+                s, c = np.argwhere(~np.isfinite(block))[0]
+                raise ValueError(f"block: NaN or Inf at sample {first_row + s}, channel {c}")
+            if nev <= self._ev_at.size:
+                return nev
+            self._ev_at = np.zeros(max(nev, 2 * self._ev_at.size), dtype=np.int64)
+            self._ev_val = np.zeros(self._ev_at.size)
 
     def _grow(self, channels, need):
         """Give ``channels`` room for ``need`` points (at least doubling; repacks the pool)."""
@@ -191,11 +221,12 @@ class StreamingRainflow:
         offset = np.concatenate([[0], np.cumsum(cap)[:-1]]).astype(np.int64)
         pool_v = np.zeros(int(cap.sum()))
         pool_i = np.zeros(int(cap.sum()) if self.record_cycles else 0, dtype=np.int64)
-        for c in np.flatnonzero(self._plen):
-            n = self._plen[c]
-            pool_v[offset[c]:offset[c] + n] = self._pool_v[self._offset[c]:self._offset[c] + n]
-            if self.record_cycles:
-                pool_i[offset[c]:offset[c] + n] = self._pool_i[self._offset[c]:self._offset[c] + n]
+        channel = np.repeat(np.arange(self.n_channels), self._plen)
+        within = np.arange(channel.size) - np.repeat(np.cumsum(self._plen) - self._plen, self._plen)
+        new, old = offset[channel] + within, self._offset[channel] + within
+        pool_v[new] = self._pool_v[old]
+        if self.record_cycles:
+            pool_i[new] = self._pool_i[old]
         self._cap, self._offset, self._pool_v, self._pool_i = cap, offset, pool_v, pool_i
 
     def _check_residue_limit(self, block):
@@ -325,7 +356,7 @@ class StreamingRainflow:
             raise ValueError("state: array sizes are inconsistent")
         if np.any(plen < 0) or np.any(plen >= max_residue) or not np.isin(arrays["dirn"], (-1, 0, 1)).all():
             raise ValueError("state: residue lengths or directions out of range")
-        cap = max(int(initial_capacity), int(plen.max(initial=0)) + _kernel.ROWS_PER_CALL + 1)
+        cap = max(int(initial_capacity), int(plen.max(initial=0)) + 2)
         obj = cls(n, model=model, initial_capacity=cap, max_residue=max_residue)
         for k in cls._STATE_KEYS:
             getattr(obj, "_" + k)[:] = arrays[k]
