@@ -13,7 +13,7 @@ superposition).  Two force sets:
 Our StreamingRainflow (one channel per hotspot, damage model attached) is pushed blocks of
 100 and 1,000 samples; block generation is not timed.  The peers count the same signals one
 hotspot at a time over the whole history (their fastest mode): pyLife's FourPointDetector
-(Cython), fatpack (numpy), the PyPI rainflow package (pure Python); pyLife is also run as a
+(its C extension), fatpack (numpy), the PyPI rainflow package (pure Python); pyLife is also run as a
 streaming counter (one detector per hotspot, fed the same blocks), the job the fatigue node
 does.  They are timed on a subset of hotspots and the rate is extrapolated per
 hotspot-sample (it is per-hotspot work, linear in the samples).  Their damage, computed
@@ -141,6 +141,7 @@ def run_workload(title, forces, n_hot, n_peer, fm, rng):
     assert np.array_equal(counters[100].damage_with_residue, ref.damage_with_residue), "split changed the damage"
     peer_ids = rng.choice(n_hot, size=n_peer, replace=False)
     hist = np.vstack([(forces[c0:c0 + 1000] @ unit)[:, peer_ids] for c0 in range(0, n_samp, 1000)])
+    columns = [np.ascontiguousarray(hist[:, j]) for j in range(n_peer)]   # each peer's input, off the clock
     peers = (("pyLife FourPointDetector", peer_pylife, n_peer, "whole history"),
              ("pyLife FourPointDetector, streaming", peer_pylife_blocks(1000), n_peer, "1000"),
              ("pyLife FourPointDetector, streaming", peer_pylife_blocks(100), max(1, n_peer // 4), "100"),
@@ -150,7 +151,7 @@ def run_workload(title, forces, n_hot, n_peer, fm, rng):
     for name, fn, k, how in peers:
         fn(hist[:2000, 0].copy(), fm)                            # import / first-call cost off the clock
         t = time.perf_counter()
-        d = np.array([fn(np.ascontiguousarray(hist[:, j]), fm) for j in range(k)])
+        d = np.array([fn(columns[j], fm) for j in range(k)])
         rate = k * n_samp / (time.perf_counter() - t)
         ours_d = ref.damage_with_residue[peer_ids[:k]]
         diffs.append(float(np.max(np.abs(d - ours_d) / ours_d)))
@@ -171,8 +172,10 @@ def run_workload(title, forces, n_hot, n_peer, fm, rng):
         print(f"| {name:36s} | {block:>13s} | {rate:17.3e} | {rate / pylife_rate:9.2f} | {diff_text:>16s} | "
               f"{k:>6d} hs |")
     mem = ref.memory_bytes() / n_hot
-    print(f"\nmemory per hotspot: {mem:.0f} bytes (counting state incl. residue storage), "
-          f"{8 * ref.residue_lengths().mean():.0f} bytes of residue in use on average")
+    print(f"\nmemory per hotspot: {mem:.0f} bytes of counting state incl. residue storage "
+          f"({8 * ref.residue_lengths().mean():.0f} bytes of residue in use on average), plus "
+          f"{counters[100].scratch_bytes() / n_hot:.0f} / {ref.scratch_bytes() / n_hot:.0f} bytes of working "
+          f"memory for blocks of 100 / 1000 samples")
     best = max(r[2] for r in rows[:2])
     print(f"target >= {TARGET_RATE:.0e} hotspot-samples/s per core: {'met' if best >= TARGET_RATE else 'NOT met'} "
           f"({best:.2e})")

@@ -11,15 +11,24 @@ Rainflow (ASTM E1049-85 (2011), section 5.4.4)
 ----------------------------------------------
 Per channel the state is a stack of turning points ``p_0 .. p_{L-1}`` (the "pool" segment
 of the channel) followed by the *pending* point ``top``: the running extreme of the
-current monotone excursion, which is also the last point of the history seen so far.
-The counting loop of the standard is run on every new point **and** every time the
-pending point moves further (the excursion continues).  This is exact: extending the
-pending point only lengthens the most recent range X, and the closure test is
-``X >= Y``, so every cycle closed with the shorter X is closed with the longer one, in
-the same order; the closures of the batch method on the concatenated history are
-therefore a superset, in order, of those found so far, and the state after any prefix
-equals the batch state on that prefix.  Streaming and batch thus agree exactly for any
-split of the history into blocks.
+current monotone excursion, which is always the last sample seen (a sample extends,
+repeats or reverses the excursion; in each case it is the new last point).  The
+counting loop of the standard closes the range Y below the top when X = |top - v| >= Y
+(v the last stored point).  While an excursion goes on, X only grows, so every cycle
+closed with a shorter X is closed with the longer one, in the same order: running the
+loop once when the excursion ends (at the reversal, with the old top) closes exactly
+the cycles that running it at every sample would.  After each block the loop also runs
+with the block's last sample, so the state after any prefix equals the batch state on
+that prefix, and streaming and batch agree exactly for any split of the history.
+
+A block is counted in two passes.  ``scan_reversals`` reads it once, tile by tile, and
+finds the *events* (a reversal, decided from two consecutive samples and the channel's
+direction, or the first move away from the start value) with a branch-free loop that
+the compiler vectorises; it also checks that every value is finite, and changes no
+state, so that a bad block is refused whole.  ``count_events`` then serves the events in
+order (per channel in time order): the counting loop with the turning point as the top,
+then the point is stored.  The work per sample is a few vector instructions; the work
+per turning point and per closed cycle is constant (amortised).
 
 Residue bound.  After the counting loop the stack satisfies ``X < Y`` for its top triple,
 and, by induction, for every triple; the ASTM starting-point rule (step 5) also removes
@@ -192,6 +201,8 @@ def _prefetch(typingctx, array, index):
 
 
 PREFETCH_ROWS = 4     # rows of a tile fetched ahead of the scan
+EVENTS_AHEAD = 8      # events whose state is fetched ahead of serving them
+CHANNEL_BITS = (1 << 32) - 1   # an event is row << 32 | channel
 TILE_CHANNELS = 1024  # channels scanned together over the rows of a block: their direction and the
                       # previous row stay in L1 while the tile's rows stream through
 
@@ -212,8 +223,8 @@ def scan_reversals(block, prev_row, dirn, dscr, ev_at, ev_val):
     prefetched PREFETCH_ROWS ahead.
 
     Events are listed tile by tile, row by row (so in time order per channel) as ``ev_at``
-    the flat index ``row * n_channels + channel`` of the sample after the new turning point
-    and ``ev_val`` the turning point's value.  Directions after the block go to the scratch
+    = ``row << 32 | channel`` of the sample after the new turning point (unpacked by
+    shifts, not divisions) and ``ev_val`` the turning point's value.  Directions after the block go to the scratch
     ``dscr`` (float: -1, 0, +1); ``dirn`` and everything else are left untouched, so a block
     can be refused after this pass.  Returns the number of events (those beyond the
     buffers' size are counted, not stored: the caller grows the buffers and runs the scan
@@ -262,7 +273,7 @@ def scan_reversals(block, prev_row, dirn, dscr, ev_at, ev_val):
             for k in range(n_words):           # the non-zero flag words
                 live[n_live] = k
                 n_live += words[k] != 0
-            at = s * nc + t0
+            at = (s << 32) + t0
             for i in range(n_live):            # their flagged channels: unconditional stores,
                 j0 = 8 * live[i]               # the count advances on a flag (flags past the
                 for j in range(j0, j0 + 8):    # tile's end are 0)
@@ -309,9 +320,23 @@ def count_events(last_row, last_row_index, first_index, start, nev, ev_at, ev_va
     for q in range(start, nev + nc):
         is_event = q < nev
         if is_event:
-            c = ev_at[q] % nc
+            if q + 2 * EVENTS_AHEAD < nev:         # fetch the state of events ahead, the pool a step later
+                c2 = ev_at[q + 2 * EVENTS_AHEAD] & CHANNEL_BITS
+                _prefetch(plen, c2)
+                _prefetch(offset, c2)
+                _prefetch(v, c2)
+                _prefetch(Y, c2)
+                _prefetch(counted, c2)
+                _prefetch(maxrng, c2)
+                if with_damage:
+                    _prefetch(dsum, c2)
+                    _prefetch(dcomp, c2)
+            if q + EVENTS_AHEAD < nev:
+                c2 = ev_at[q + EVENTS_AHEAD] & CHANNEL_BITS
+                _prefetch(pool_v, offset[c2] + max(plen[c2] - 2, 0))
+            c = ev_at[q] & CHANNEL_BITS
             tv = ev_val[q]
-            ti = first_index + ev_at[q] // nc - 1  # the turning point is the previous sample
+            ti = first_index + (ev_at[q] >> 32) - 1  # the turning point is the previous sample
             if plen[c] >= cap[c]:
                 return q
         else:

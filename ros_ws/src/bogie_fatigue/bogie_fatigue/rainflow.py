@@ -187,7 +187,7 @@ class StreamingRainflow:
                                      self._dsum, self._dcomp, self._counted, self._maxrng, self.model is not None,
                                      self._m, self._half_at_start, self.record_cycles, rec_ch, rec_v, rec_i, rec_n)
             if q < done:     # the pool of this event's channel is full
-                c = int(self._ev_at[q] % self.n_channels)
+                c = int(self._ev_at[q] & _kernel.CHANNEL_BITS)
                 self._grow(np.array([c]), np.array([self._plen[c] + 1]))
         if self.record_cycles and rec_n[0]:
             k = rec_n[0]
@@ -329,6 +329,11 @@ class StreamingRainflow:
         arrays = (self._pool_v, self._pool_i, self._offset, self._cap, self._plen, self._top_v, self._top_i,
                   self._dirn, self._v, self._Y, self._start_i, self._dsum, self._dcomp, self._counted, self._maxrng)
         return sum(a.nbytes for a in arrays)
+
+    def scratch_bytes(self):
+        """Bytes of working memory held for pushes (directions during the scan and the event
+        buffer, sized by the block with the most events so far); not part of the state."""
+        return self._dscr.nbytes + self._ev_at.nbytes + self._ev_val.nbytes
 
     # ------------------------------------------------------------ persistence
     _STATE_KEYS = ("plen", "top_v", "top_i", "dirn", "v", "Y", "start_i", "dsum", "dcomp", "counted", "maxrng")

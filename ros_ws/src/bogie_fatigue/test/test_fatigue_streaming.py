@@ -1,5 +1,7 @@
 """Streaming equals batch for any split into blocks (hypothesis), cycles, residue and damage."""
 import numpy as np
+import pytest
+import rainflow as pypi_rainflow
 from hypothesis import given, settings, strategies as st
 from scipy import signal as sps
 
@@ -92,3 +94,69 @@ def test_state_round_trip_continues_exactly():
     np.testing.assert_array_equal(b.damage, ref.damage)
     np.testing.assert_array_equal(b.damage_with_residue, ref.damage_with_residue)
     np.testing.assert_array_equal(b.residue(3), ref.residue(3))
+
+
+def alternating(n_reversals, start=0.0):
+    """A history whose every sample after the first is a reversal (growing amplitude)."""
+    k = np.arange(n_reversals + 1)
+    return start + (-1.0) ** k * (1.0 + k)
+
+
+@pytest.mark.parametrize("n_channels", [1, 3])
+def test_event_buffer_boundaries(n_channels):
+    # The event buffer starts at 4 events per channel and grows when a block needs more
+    # (the scan is repeated): blocks with 0..13 reversals per channel, around every
+    # boundary, must count as the whole history at once does.
+    blocks = [np.column_stack([alternating(k, 10.0 * c)[1:] + 100.0 * k for c in range(n_channels)])
+              for k in range(14)]
+    x = np.vstack([np.zeros((1, n_channels))] + blocks)
+    streaming = StreamingRainflow(n_channels, record_cycles=True, model=MODEL)
+    streaming.push(x[:1])
+    for b in blocks:
+        streaming.push(b)
+    for c in range(n_channels):
+        theirs = np.array(list(pypi_rainflow.extract_cycles(x[:, c])), dtype=float).reshape(-1, 5)
+        res = streaming.residue(c)
+        half = np.column_stack([np.abs(np.diff(res)), 0.5 * (res[:-1] + res[1:]), np.full(res.size - 1, 0.5)])
+        ours = np.vstack([streaming.cycles(c), half])
+        np.testing.assert_array_equal(sorted_rows(ours), sorted_rows(theirs))
+
+
+def test_pool_growth_inside_a_block():
+    # A decaying oscillation adds a residue point at every reversal: from a capacity of 2
+    # the pool grows many times within single blocks (the kernel stops at a full pool and
+    # resumes after the growth); the result must not depend on it.
+    n = 3000
+    x = (0.999 ** np.arange(n)) * (-1.0) ** np.arange(n) * 200e6 + 100e6
+    xs = np.column_stack([x, x[::-1], np.roll(x, 7)])
+    small = StreamingRainflow(3, model=MODEL, initial_capacity=2)
+    large = StreamingRainflow(3, model=MODEL, initial_capacity=4096)
+    for r0 in range(0, n, 700):
+        small.push(xs[r0:r0 + 700])
+    large.push(xs)
+    assert small.residue_lengths().max() > 1000
+    for c in range(3):
+        np.testing.assert_array_equal(small.residue(c), large.residue(c))
+        np.testing.assert_array_equal(small.residue(c), batch_residue(xs[:, c]))
+    np.testing.assert_array_equal(small.damage_with_residue, large.damage_with_residue)
+
+
+def test_nan_in_a_late_tile_leaves_the_state_untouched():
+    # The reversal scan goes tile by tile (1,024 channels); a NaN in the last row of a
+    # later tile must refuse the block before any channel's state changes.
+    rng = np.random.default_rng(3)
+    n_channels = 2500
+    x = histories(rng, 300, n_channels, "walk")
+    s = StreamingRainflow(n_channels, model=MODEL)
+    s.push(x[:100])
+    before = s.get_state()
+    bad = x[100:200].copy()
+    bad[-1, 2400] = np.nan
+    with pytest.raises(ValueError, match="NaN or Inf at sample 99, channel 2400"):
+        s.push(bad)
+    after = s.get_state()
+    assert all(np.array_equal(before[k], after[k]) for k in before)
+    s.push(x[100:])
+    ref = StreamingRainflow(n_channels, model=MODEL)
+    ref.push(x)
+    np.testing.assert_array_equal(s.damage_with_residue, ref.damage_with_residue)
