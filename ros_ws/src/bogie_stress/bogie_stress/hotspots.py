@@ -43,16 +43,17 @@ def stress_scores(table: UnitStressTable, reference_forces_n=None,
 
 def relative_basquin_damage(stress_pa: np.ndarray, slope: float = 3.0) -> np.ndarray:
     """``sum_i n_i * range_i**slope`` per column, cycles by rainflow counting (ASTM
-    E1049-85, rainflow package; half cycles count 0.5). Proportional to Miner's damage
-    for an S-N curve ``N = C / range**slope`` (slope 3 for welded steel, EN 1993-1-9)."""
-    import rainflow
+    E1049-85, ``bogie_fatigue.rainflow.count_cycles``; residue as half cycles, 0.5 each).
+    Proportional to Miner's damage for an S-N curve ``N = C / range**slope`` (slope 3 for
+    welded steel, EN 1993-1-9)."""
+    from bogie_fatigue.rainflow import count_cycles
 
     if not slope > 0:
         raise ValueError(f"slope: must be positive (got {slope!r})")
     damage = np.zeros(stress_pa.shape[1])
     for column in range(stress_pa.shape[1]):
-        for stress_range, _mean, count, _start, _end in rainflow.extract_cycles(stress_pa[:, column]):
-            damage[column] += count * stress_range ** slope
+        cycles = count_cycles(stress_pa[:, column])
+        damage[column] = np.sum(cycles[:, 2] * cycles[:, 0] ** slope)
     return damage
 
 
