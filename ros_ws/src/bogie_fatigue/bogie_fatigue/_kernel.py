@@ -276,11 +276,17 @@ def scan_reversals(block, prev_row, dirn, dscr, ev_at, ev_val):
             at = (s << 32) + t0
             for i in range(n_live):            # their flagged channels: unconditional stores,
                 j0 = 8 * live[i]               # the count advances on a flag (flags past the
-                for j in range(j0, j0 + 8):    # tile's end are 0)
-                    if nev < cap:
+                if nev + 8 <= cap and j0 + 8 <= w:     # tile's end are 0)
+                    for j in range(j0, j0 + 8):
                         ev_at[nev] = at + j
-                        ev_val[nev] = prev[min(j, w - 1)]
-                    nev += flags[j]
+                        ev_val[nev] = prev[j]
+                        nev += flags[j]
+                else:
+                    for j in range(j0, min(j0 + 8, w)):
+                        if nev < cap:
+                            ev_at[nev] = at + j
+                            ev_val[nev] = prev[j]
+                        nev += flags[j]
     return nev
 
 

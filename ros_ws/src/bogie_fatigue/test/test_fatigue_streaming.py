@@ -102,7 +102,7 @@ def alternating(n_reversals, start=0.0):
     return start + (-1.0) ** k * (1.0 + k)
 
 
-@pytest.mark.parametrize("n_channels", [1, 3])
+@pytest.mark.parametrize("n_channels", [1, 3, 9, 17])
 def test_event_buffer_boundaries(n_channels):
     # The event buffer starts at 4 events per channel and grows when a block needs more
     # (the scan is repeated): blocks with 0..13 reversals per channel, around every
