@@ -64,6 +64,8 @@ from numba import njit, types
 from numba.core import cgutils
 from numba.extending import intrinsic
 
+from . import _exp_log
+
 # Mean-stress correction codes (mean_stress.MODELS maps names to these).
 MS_NONE = 0
 MS_GOODMAN = 1
@@ -113,8 +115,10 @@ def equivalent_amplitude(sa, sm, code, strength, gamma, compressive_as_zero):
 
 
 @njit(cache=True, nogil=True, error_model="numpy", inline="always")
-def log_cycles(sar, s_knots, log_s, log_n, k_above, k_tail, tail_infinite):
-    """Natural log of the cycles to failure at fully reversed amplitude ``sar`` [Pa].
+def ln_cycles(sar, ls, s_knots, log_s, log_n, k_above, k_tail, tail_infinite):
+    """Natural log of the cycles to failure at fully reversed amplitude ``sar`` [Pa], given
+    ``ls`` = ``_exp_log.log(sar)`` (taken by the caller, so that a loop over many cycles
+    takes all its logarithms in one vectorised pass).
 
     +inf means infinite life (no damage), -inf immediate failure (``sar`` infinite).
     """
@@ -126,8 +130,7 @@ def log_cycles(sar, s_knots, log_s, log_n, k_above, k_tail, tail_infinite):
     if sar < s_knots[last]:
         if tail_infinite:
             return math.inf
-        return log_n[last] - k_tail * (math.log(sar) - log_s[last])
-    ls = math.log(sar)
+        return log_n[last] - k_tail * (ls - log_s[last])
     if sar >= s_knots[0]:
         return log_n[0] - k_above * (ls - log_s[0])
     i = 0
@@ -138,15 +141,17 @@ def log_cycles(sar, s_knots, log_s, log_n, k_above, k_tail, tail_infinite):
 
 
 @njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def log_cycles(sar, s_knots, log_s, log_n, k_above, k_tail, tail_infinite):
+    """Natural log of the cycles to failure at fully reversed amplitude ``sar`` [Pa]."""
+    return ln_cycles(sar, _exp_log.log(sar), s_knots, log_s, log_n, k_above, k_tail, tail_infinite)
+
+
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def cycle_damage(rng, mean, count, m):
-    """Miner damage ``count / N`` of one counted cycle of stress range ``rng`` at ``mean`` [Pa]."""
+    """Miner damage ``count / N`` of one counted cycle of stress range ``rng`` at ``mean`` [Pa]
+    (0 for infinite life, inf for static failure); ``add_damage`` is the same, vectorised."""
     sar = equivalent_amplitude(0.5 * rng, mean, m[0], m[1], m[2], m[3])
-    ln = log_cycles(sar, m[4], m[5], m[6], m[7], m[8], m[9])
-    if ln == math.inf:
-        return 0.0
-    if ln == -math.inf:
-        return math.inf
-    return count * math.exp(-ln)
+    return count * _exp_log.exp(-log_cycles(sar, m[4], m[5], m[6], m[7], m[8], m[9]))
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -293,9 +298,8 @@ def scan_reversals(block, prev_row, dirn, dscr, ev_at, ev_val):
 @njit(cache=True, nogil=True, error_model="numpy")
 def count_events(last_row, last_row_index, first_index, start, nev, ev_at, ev_val, dscr,
                  pool_v, pool_i, offset, cap, plen, top_v, top_i, dirn, v, Y, start_i,
-                 dsum, dcomp, counted, maxrng,
-                 with_damage, m, half_at_start,
-                 record, rec_ch, rec_v, rec_i, rec_n):
+                 counted, maxrng, half_at_start,
+                 keep, record, clo_ch, clo_r, clo_m, clo_w, clo_i, clo_n):
     """Second pass: serve the events of ``scan_reversals`` on a block whose row 0 has global
     index ``first_index``; ``last_row`` is its last row, at ``last_row_index``.
 
@@ -309,13 +313,14 @@ def count_events(last_row, last_row_index, first_index, start, nev, ev_at, ev_va
     that the state after every block equals that of the batch method on everything pushed
     so far.
 
-    Items are served from ``start``; the return value is the item where the pool of its
-    channel was full (nothing of that item done: the caller grows the pool and resumes
-    there), or ``nev + n_channels`` when all are done.  When recording, the caller gives
-    a record buffer of at least ``sum(plen) + nev`` rows (each closure removes a stored
-    point).  Sample indices (``top_i``, ``pool_i``) are tracked only when ``record`` is
-    true.  Recorded cycles: ``rec_ch`` channel, ``rec_v`` (range, mean, count), ``rec_i``
-    (start index, end index); ``rec_n[0]`` rows used.
+    With ``keep``, closed cycles are appended to the closure buffer: ``clo_ch`` channel,
+    ``clo_r`` range, ``clo_m`` mean, ``clo_w`` count, with ``record`` also ``clo_i``
+    (start index, end index); ``clo_n[0]`` rows used.  Sample indices (``top_i``, ``pool_i``) are tracked
+    only when ``record`` is true.  Items are served from ``start``; the return value is
+    the item that could not be served (nothing of it done) because its channel's pool is
+    full or the closure buffer may not hold its closures (at most ``plen`` of them: each
+    removes a stored point): the caller empties the buffer or grows it or the pool and
+    resumes there.  All done: ``nev + n_channels``.
     ``half_at_start`` False gives the simplified counting of a repeating history
     (ASTM 5.4.5): the starting-point rule is not applied, every closure is a full cycle.
     The loop is written once, inline: a helper taking the state arrays costs, per call,
@@ -334,9 +339,6 @@ def count_events(last_row, last_row_index, first_index, start, nev, ev_at, ev_va
                 _prefetch(Y, c2)
                 _prefetch(counted, c2)
                 _prefetch(maxrng, c2)
-                if with_damage:
-                    _prefetch(dsum, c2)
-                    _prefetch(dcomp, c2)
             if q + EVENTS_AHEAD < nev:
                 c2 = ev_at[q + EVENTS_AHEAD] & CHANNEL_BITS
                 _prefetch(pool_v, offset[c2] + max(plen[c2] - 2, 0))
@@ -347,6 +349,9 @@ def count_events(last_row, last_row_index, first_index, start, nev, ev_at, ev_va
                 return q
         else:
             c = q - nev
+        if keep and clo_n[0] + plen[c] > clo_ch.size:
+            return q
+        if not is_event:
             tv = last_row[c]
             ti = last
             top_v[c] = tv
@@ -388,17 +393,16 @@ def count_events(last_row, last_row_index, first_index, start, nev, ev_at, ev_va
             counted[c] += w
             if r > maxrng[c]:
                 maxrng[c] = r
-            if with_damage:
-                dsum[c], dcomp[c] = _neumaier(dsum[c], dcomp[c], cycle_damage(r, 0.5 * (a + b), w, m))
-            if record:
-                k = rec_n[0]
-                rec_ch[k] = c
-                rec_v[k, 0] = r
-                rec_v[k, 1] = 0.5 * (a + b)
-                rec_v[k, 2] = w
-                rec_i[k, 0] = ia
-                rec_i[k, 1] = ib
-                rec_n[0] = k + 1
+            if keep:
+                k = clo_n[0]
+                clo_ch[k] = c
+                clo_r[k] = r
+                clo_m[k] = 0.5 * (a + b)
+                clo_w[k] = w
+                if record:
+                    clo_i[k, 0] = ia
+                    clo_i[k, 1] = ib
+                clo_n[0] = k + 1
             if L == 0:                             # only in repeated counting: the top is the start again
                 break
             v[c] = pool_v[base + L - 1]
@@ -424,6 +428,40 @@ def count_events(last_row, last_row_index, first_index, start, nev, ev_at, ev_va
             L += 1
         plen[c] = L
     return nev + nc
+
+
+DAMAGE_CHUNK = 1024   # closed cycles per pass of add_damage (its scratch stays in L1)
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def add_damage(clo_ch, clo_r, clo_m, clo_w, n, m, dsum, dcomp):
+    """Add the Miner damage of the first ``n`` buffered closed cycles (channel, range, mean,
+    count) to each channel's compensated sum, in buffer order.
+
+    The same arithmetic as ``cycle_damage``, in passes over chunks: the mean-stress
+    correction and the S-N segment (branches) per cycle, the logarithms and the
+    exponentials in vectorised loops (each writing an array it does not read).
+    """
+    sar = np.empty(DAMAGE_CHUNK)
+    ls = np.empty(DAMAGE_CHUNK)
+    arg = np.empty(DAMAGE_CHUNK)
+    d = np.empty(DAMAGE_CHUNK)
+    for k0 in range(0, n, DAMAGE_CHUNK):
+        w = min(n, k0 + DAMAGE_CHUNK) - k0
+        r = clo_r[k0:k0 + w]
+        mean = clo_m[k0:k0 + w]
+        count = clo_w[k0:k0 + w]
+        for k in range(w):
+            sar[k] = equivalent_amplitude(0.5 * r[k], mean[k], m[0], m[1], m[2], m[3])
+        for k in range(w):
+            ls[k] = _exp_log.log(sar[k])
+        for k in range(w):
+            arg[k] = -ln_cycles(sar[k], ls[k], m[4], m[5], m[6], m[7], m[8], m[9])
+        for k in range(w):
+            d[k] = count[k] * _exp_log.exp(arg[k])
+        for k in range(w):
+            c = clo_ch[k0 + k]
+            dsum[c], dcomp[c] = _neumaier(dsum[c], dcomp[c], d[k])
 
 
 @njit(cache=True, nogil=True, error_model="numpy")

@@ -29,8 +29,6 @@ from . import _kernel
 
 RESIDUE_MODES = ("half", "none", "repeated")
 
-_EMPTY_RECORD = (np.zeros(0, np.int64), np.zeros((0, 3)), np.zeros((0, 2), np.int64))
-
 # Kernel model tuple used when no damage model is given (types must match a real one).
 _NO_MODEL = (0, 1.0, 0.5, True, np.ones(1), np.zeros(1), np.zeros(1), 0.0, 0.0, True)
 
@@ -133,6 +131,7 @@ class StreamingRainflow:
         self._dscr = np.zeros(n_channels)
         self._ev_at = np.zeros(4 * n_channels, dtype=np.int64)
         self._ev_val = np.zeros(4 * n_channels)
+        self._allocate_closures(int(np.clip(16 * n_channels, 4096, 1 << 15)))
         self.n_samples = 0
         self._records = [[] for _ in range(n_channels)] if self.record_cycles else None
 
@@ -171,30 +170,42 @@ class StreamingRainflow:
             self._start_i[:] = 0
         if block.shape[0] == 0:
             return
-        if self.record_cycles:
-            rows = int(self._plen.sum()) + nev
-            rec_ch = np.zeros(rows, dtype=np.int64)
-            rec_v = np.zeros((rows, 3))
-            rec_i = np.zeros((rows, 2), dtype=np.int64)
-        else:
-            rec_ch, rec_v, rec_i = _EMPTY_RECORD
-        rec_n = np.zeros(1, dtype=np.int64)
+        clo_n = np.zeros(1, dtype=np.int64)
+        keep = self.model is not None or self.record_cycles
         q, done = 0, nev + self.n_channels
-        while q < done:
+        while True:
             q = _kernel.count_events(block[-1], block.shape[0] - 1, first_index, q, nev, self._ev_at, self._ev_val,
                                      self._dscr, self._pool_v, self._pool_i, self._offset, self._cap, self._plen,
                                      self._top_v, self._top_i, self._dirn, self._v, self._Y, self._start_i,
-                                     self._dsum, self._dcomp, self._counted, self._maxrng, self.model is not None,
-                                     self._m, self._half_at_start, self.record_cycles, rec_ch, rec_v, rec_i, rec_n)
-            if q < done:     # the pool of this event's channel is full
-                c = int(self._ev_at[q] & _kernel.CHANNEL_BITS)
+                                     self._counted, self._maxrng, self._half_at_start, keep, self.record_cycles,
+                                     self._clo_ch, self._clo_r, self._clo_m, self._clo_w, self._clo_i, clo_n)
+            if clo_n[0]:
+                self._take_closures(int(clo_n[0]))
+                clo_n[0] = 0
+            if q == done:
+                return
+            c = int(self._ev_at[q] & _kernel.CHANNEL_BITS) if q < nev else q - nev
+            if q < nev and self._plen[c] >= self._cap[c]:        # the channel's pool is full
                 self._grow(np.array([c]), np.array([self._plen[c] + 1]))
-        if self.record_cycles and rec_n[0]:
-            k = rec_n[0]
-            rows = np.column_stack([rec_v[:k], rec_i[:k]])
-            ch = rec_ch[:k]
+            if self._plen[c] > self._clo_ch.size:                  # its closures may not fit the buffer
+                self._allocate_closures(max(int(self._plen[c]), 2 * self._clo_ch.size))
+
+    def _take_closures(self, n):
+        """Damage and/or records of the first ``n`` closed cycles in the closure buffer."""
+        if self.model is not None:
+            _kernel.add_damage(self._clo_ch, self._clo_r, self._clo_m, self._clo_w, n, self._m, self._dsum,
+                               self._dcomp)
+        if self.record_cycles:
+            rows = np.column_stack([self._clo_r[:n], self._clo_m[:n], self._clo_w[:n], self._clo_i[:n]])
+            ch = self._clo_ch[:n]
             for c in np.unique(ch):
                 self._records[c].append(rows[ch == c])
+
+    def _allocate_closures(self, size):
+        """A closure buffer of ``size`` rows: closed cycles awaiting their damage / records."""
+        self._clo_ch = np.zeros(size, dtype=np.int64)
+        self._clo_r, self._clo_m, self._clo_w = np.zeros(size), np.zeros(size), np.zeros(size)
+        self._clo_i = np.zeros((size if self.record_cycles else 0, 2), dtype=np.int64)
 
     def _scan(self, block, prev, first_row):
         """Run ``scan_reversals`` (growing the event buffers as needed); returns the event count.
@@ -331,9 +342,11 @@ class StreamingRainflow:
         return sum(a.nbytes for a in arrays)
 
     def scratch_bytes(self):
-        """Bytes of working memory held for pushes (directions during the scan and the event
-        buffer, sized by the block with the most events so far); not part of the state."""
-        return self._dscr.nbytes + self._ev_at.nbytes + self._ev_val.nbytes
+        """Bytes of working memory held for pushes (directions during the scan, the event
+        buffer, sized by the block with the most events so far, and the buffer of closed
+        cycles awaiting their damage); not part of the state."""
+        return sum(a.nbytes for a in (self._dscr, self._ev_at, self._ev_val, self._clo_ch, self._clo_r, self._clo_m,
+                                            self._clo_w, self._clo_i))
 
     # ------------------------------------------------------------ persistence
     _STATE_KEYS = ("plen", "top_v", "top_i", "dirn", "v", "Y", "start_i", "dsum", "dcomp", "counted", "maxrng")

@@ -25,7 +25,16 @@ import math
 import numpy as np
 from scipy.stats import norm
 
-from . import _kernel
+from . import _exp_log, _kernel
+
+
+def _log(values):
+    """Natural logs with the kernel's own log (every logarithm of the model is the same function)."""
+    x = np.ascontiguousarray(values, dtype=np.float64)
+    out = np.empty_like(x)
+    _exp_log.log_vec(x, out)
+    return out
+
 
 KPSI_PA = 6.894757293168361e6           # 1 kpsi in Pa
 DEFINED_IN = ("amplitude", "range")
@@ -65,7 +74,7 @@ class SNCurve:
 
     def kernel_arrays(self):
         """(s_knots, ln s, ln N, k_above, k_tail, tail_infinite) for ``_kernel``."""
-        return (self.s_knots_pa, np.log(self.s_knots_pa), np.log(self.n_knots), self.k_above,
+        return (self.s_knots_pa, _log(self.s_knots_pa), _log(self.n_knots), self.k_above,
                 0.0 if self.k_tail is None else self.k_tail, self.k_tail is None)
 
     def cycles_to_failure(self, amplitude_pa):
@@ -76,7 +85,8 @@ class SNCurve:
         flat = np.ascontiguousarray(a.ravel())
         out = np.empty(flat.size)
         _kernel.log_cycles_vec(flat, *self.kernel_arrays(), out)
-        n = np.exp(out).reshape(a.shape)
+        _exp_log.exp_vec(out, out)
+        n = out.reshape(a.shape)
         return n if n.ndim else float(n)
 
     def cycles_to_failure_range(self, range_pa):
