@@ -224,7 +224,7 @@ def scan_reversals(block, prev_row, dirn, dscr, ev_at, ev_val):
     Per row of a tile of TILE_CHANNELS channels, a branch-free loop (vectorised by the
     compiler) sets a flag per channel and updates its direction; the flagged channels are
     then listed from the non-zero flag words, also without branching (events are rare and
-    unpredictable: a branch per channel would cost more than the loop).  Rows are
+    unpredictable: a branch per channel would cost more than the loop), and stored.  Rows are
     prefetched PREFETCH_ROWS ahead.
 
     Events are listed tile by tile, row by row (so in time order per channel) as ``ev_at``
@@ -240,6 +240,7 @@ def scan_reversals(block, prev_row, dirn, dscr, ev_at, ev_val):
     flags = np.zeros(TILE_CHANNELS, dtype=np.uint8)
     words = flags.view(np.uint64)
     live = np.empty(TILE_CHANNELS // 8, dtype=np.int64)
+    hits = np.empty(TILE_CHANNELS + 8, dtype=np.int64)
     flat = block.reshape(-1)
     for c in range(nc):
         dscr[c] = dirn[c]
@@ -279,19 +280,17 @@ def scan_reversals(block, prev_row, dirn, dscr, ev_at, ev_val):
                 live[n_live] = k
                 n_live += words[k] != 0
             at = (s << 32) + t0
-            for i in range(n_live):            # their flagged channels: unconditional stores,
-                j0 = 8 * live[i]               # the count advances on a flag (flags past the
-                if nev + 8 <= cap and j0 + 8 <= w:     # tile's end are 0)
-                    for j in range(j0, j0 + 8):
-                        ev_at[nev] = at + j
-                        ev_val[nev] = prev[j]
-                        nev += flags[j]
-                else:
-                    for j in range(j0, min(j0 + 8, w)):
-                        if nev < cap:
-                            ev_at[nev] = at + j
-                            ev_val[nev] = prev[j]
-                        nev += flags[j]
+            n_hit = 0                          # their flagged channels, without branching: an
+            for i in range(n_live):            # unconditional store, the count advances on a flag
+                j0 = 8 * live[i]               # (flags past the tile's end are 0)
+                for j in range(j0, j0 + 8):
+                    hits[n_hit] = j
+                    n_hit += flags[j]
+            for h in range(min(n_hit, max(cap - nev, 0))):     # the row's events that fit
+                j = hits[h]
+                ev_at[nev + h] = at + j
+                ev_val[nev + h] = prev[j]
+            nev += n_hit
     return nev
 
 
