@@ -81,6 +81,21 @@ MS_WALKER = 6
 SINGLE = 0
 
 
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def is_linear(code):
+    """Goodman, Soderberg and Morrow: corrections linear in the mean."""
+    return code == MS_GOODMAN or code == MS_SODERBERG or code == MS_MORROW
+
+
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def linear_correction(sa, sm, strength, compressive_as_zero):
+    """sa / (1 - sm / strength) (Goodman: strength Sut, Soderberg: Sy, Morrow: sigma_f'), +inf
+    at or beyond the strength; branch-free so that a loop over cycles is vectorised."""
+    sm = max(sm, 0.0) if compressive_as_zero else sm
+    den = 1.0 - sm / strength
+    return sa / den if den > 0.0 else math.inf
+
+
 @njit(cache=True, nogil=True, error_model="numpy")
 def equivalent_amplitude(sa, sm, code, strength, gamma, compressive_as_zero):
     """Fully reversed amplitude equivalent to amplitude ``sa`` at mean ``sm`` [Pa].
@@ -92,13 +107,10 @@ def equivalent_amplitude(sa, sm, code, strength, gamma, compressive_as_zero):
     """
     if code == MS_NONE:
         return sa
+    if is_linear(code):
+        return linear_correction(sa, sm, strength, compressive_as_zero)
     if compressive_as_zero and sm < 0.0:
         sm = 0.0
-    if code == MS_GOODMAN or code == MS_SODERBERG or code == MS_MORROW:
-        den = 1.0 - sm / strength
-        if den <= 0.0:
-            return math.inf
-        return sa / den
     if code == MS_GERBER:
         r = sm / strength
         den = 1.0 - r * r
@@ -437,9 +449,10 @@ def add_damage(clo_ch, clo_r, clo_m, clo_w, n, m, dsum, dcomp):
     """Add the Miner damage of the first ``n`` buffered closed cycles (channel, range, mean,
     count) to each channel's compensated sum, in buffer order.
 
-    The same arithmetic as ``cycle_damage``, in passes over chunks: the mean-stress
-    correction and the S-N segment (branches) per cycle, the logarithms and the
-    exponentials in vectorised loops (each writing an array it does not read).
+    The same arithmetic as ``cycle_damage``, in passes over chunks: the S-N segment
+    (branches) per cycle; the mean-stress correction (when linear in the mean), the
+    logarithms and the exponentials in vectorised loops (each writing an array it does
+    not read).
     """
     sar = np.empty(DAMAGE_CHUNK)
     ls = np.empty(DAMAGE_CHUNK)
@@ -450,8 +463,12 @@ def add_damage(clo_ch, clo_r, clo_m, clo_w, n, m, dsum, dcomp):
         r = clo_r[k0:k0 + w]
         mean = clo_m[k0:k0 + w]
         count = clo_w[k0:k0 + w]
-        for k in range(w):
-            sar[k] = equivalent_amplitude(0.5 * r[k], mean[k], m[0], m[1], m[2], m[3])
+        if is_linear(m[0]):
+            for k in range(w):
+                sar[k] = linear_correction(0.5 * r[k], mean[k], m[1], m[3])
+        else:
+            for k in range(w):
+                sar[k] = equivalent_amplitude(0.5 * r[k], mean[k], m[0], m[1], m[2], m[3])
         for k in range(w):
             ls[k] = _exp_log.log(sar[k])
         for k in range(w):
