@@ -218,7 +218,6 @@ def _prefetch(typingctx, array, index):
 
 
 PREFETCH_ROWS = 4     # rows of a tile fetched ahead of the scan
-EVENTS_AHEAD = 8      # events whose state is fetched ahead of serving them
 CHANNEL_BITS = (1 << 32) - 1   # an event is row << 32 | channel
 TILE_CHANNELS = 1024  # channels scanned together over the rows of a block: their direction and the
                       # previous row stay in L1 while the tile's rows stream through
@@ -342,17 +341,6 @@ def count_events(last_row, last_row_index, first_index, start, nev, ev_at, ev_va
     for q in range(start, nev + nc):
         is_event = q < nev
         if is_event:
-            if q + 2 * EVENTS_AHEAD < nev:         # fetch the state of events ahead, the pool a step later
-                c2 = ev_at[q + 2 * EVENTS_AHEAD] & CHANNEL_BITS
-                _prefetch(plen, c2)
-                _prefetch(offset, c2)
-                _prefetch(v, c2)
-                _prefetch(Y, c2)
-                _prefetch(counted, c2)
-                _prefetch(maxrng, c2)
-            if q + EVENTS_AHEAD < nev:
-                c2 = ev_at[q + EVENTS_AHEAD] & CHANNEL_BITS
-                _prefetch(pool_v, offset[c2] + max(plen[c2] - 2, 0))
             c = ev_at[q] & CHANNEL_BITS
             tv = ev_val[q]
             ti = first_index + (ev_at[q] >> 32) - 1  # the turning point is the previous sample
