@@ -338,6 +338,7 @@ def count_events(last_row, last_row_index, first_index, start, nev, ev_at, ev_va
     """
     nc = plen.size
     last = first_index + last_row_index
+    n_clo = clo_n[0]
     for q in range(start, nev + nc):
         is_event = q < nev
         if is_event:
@@ -345,10 +346,13 @@ def count_events(last_row, last_row_index, first_index, start, nev, ev_at, ev_va
             tv = ev_val[q]
             ti = first_index + (ev_at[q] >> 32) - 1  # the turning point is the previous sample
             if plen[c] >= cap[c]:
+                clo_n[0] = n_clo
                 return q
         else:
             c = q - nev
-        if keep and clo_n[0] + plen[c] > clo_ch.size:
+        L = plen[c]
+        if keep and n_clo + L > clo_ch.size:
+            clo_n[0] = n_clo
             return q
         if not is_event:
             tv = last_row[c]
@@ -356,7 +360,6 @@ def count_events(last_row, last_row_index, first_index, start, nev, ev_at, ev_va
             top_v[c] = tv
             dirn[c] = int(dscr[c])
         base = offset[c]
-        L = plen[c]
         if L == 0:                                 # SINGLE: only the start value seen so far
             if is_event:                           # the start point becomes the first stored point
                 pool_v[base] = v[c]
@@ -369,63 +372,73 @@ def count_events(last_row, last_row_index, first_index, start, nev, ev_at, ev_va
             continue
         if not is_event and record:
             top_i[c] = last
-        while abs(tv - v[c]) >= Y[c]:              # counting loop: X >= Y closes Y
-            if L == 2 and half_at_start:           # Y holds the starting point: half cycle, drop it
-                a = pool_v[base]
-                b = pool_v[base + 1]
-                w = 0.5
-                pool_v[base] = b
-                if record:
-                    ia = pool_i[base]
-                    ib = pool_i[base + 1]
-                    pool_i[base] = ib
-                L = 1
-            else:                                  # full cycle: drop the peak and valley of Y
-                a = pool_v[base + L - 2]
-                b = pool_v[base + L - 1]
-                w = 1.0
-                if record:
-                    ia = pool_i[base + L - 2]
-                    ib = pool_i[base + L - 1]
-                L -= 2
-            r = abs(a - b)
-            counted[c] += w
-            if r > maxrng[c]:
-                maxrng[c] = r
-            if keep:
-                k = clo_n[0]
-                clo_ch[k] = c
-                clo_r[k] = r
-                clo_m[k] = 0.5 * (a + b)
-                clo_w[k] = w
-                if record:
-                    clo_i[k, 0] = ia
-                    clo_i[k, 1] = ib
-                clo_n[0] = k + 1
-            if L == 0:                             # only in repeated counting: the top is the start again
-                break
-            v[c] = pool_v[base + L - 1]
-            Y[c] = math.inf if L < 2 else abs(v[c] - pool_v[base + L - 2])
+        vc = v[c]                                  # last stored point and the range below it
+        yc = Y[c]
+        if abs(tv - vc) >= yc:                     # counting loop: X >= Y closes Y
+            n_counted = counted[c]
+            r_max = maxrng[c]
+            while True:
+                if L == 2 and half_at_start:       # Y holds the starting point: half cycle, drop it
+                    a = pool_v[base]
+                    b = pool_v[base + 1]
+                    w = 0.5
+                    pool_v[base] = b
+                    if record:
+                        ia = pool_i[base]
+                        ib = pool_i[base + 1]
+                        pool_i[base] = ib
+                    L = 1
+                else:                              # full cycle: drop the peak and valley of Y
+                    a = pool_v[base + L - 2]
+                    b = pool_v[base + L - 1]
+                    w = 1.0
+                    if record:
+                        ia = pool_i[base + L - 2]
+                        ib = pool_i[base + L - 1]
+                    L -= 2
+                r = abs(a - b)
+                n_counted += w
+                r_max = max(r_max, r)
+                if keep:
+                    clo_ch[n_clo] = c
+                    clo_r[n_clo] = r
+                    clo_m[n_clo] = 0.5 * (a + b)
+                    clo_w[n_clo] = w
+                    if record:
+                        clo_i[n_clo, 0] = ia
+                        clo_i[n_clo, 1] = ib
+                    n_clo += 1
+                if L == 0:                         # only in repeated counting: the top is the start again
+                    break
+                vc = pool_v[base + L - 1]
+                yc = math.inf if L < 2 else abs(vc - pool_v[base + L - 2])
+                if abs(tv - vc) < yc:
+                    break
+            counted[c] = n_counted
+            maxrng[c] = r_max
         if L == 0:
             if is_event:                           # ... and becomes the first stored point
                 pool_v[base] = tv
                 if record:
                     pool_i[base] = ti
                 L = 1
-                Y[c] = math.inf
+                yc = math.inf
             else:                                  # ... and the channel is in state SINGLE again
                 dirn[c] = SINGLE
-                Y[c] = -1.0
+                yc = -1.0
                 start_i[c] = ti
-            v[c] = tv
+            vc = tv
         elif is_event:                             # store the turning point
             pool_v[base + L] = tv
             if record:
                 pool_i[base + L] = ti
-            Y[c] = abs(tv - v[c])
-            v[c] = tv
+            yc = abs(tv - vc)
+            vc = tv
             L += 1
+        v[c] = vc
+        Y[c] = yc
         plen[c] = L
+    clo_n[0] = n_clo
     return nev + nc
 
 
