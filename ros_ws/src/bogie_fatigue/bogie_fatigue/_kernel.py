@@ -27,8 +27,11 @@ direction, or the first move away from the start value) with a branch-free loop 
 the compiler vectorises; it also checks that every value is finite, and changes no
 state, so that a bad block is refused whole.  ``count_events`` then serves the events in
 order (per channel in time order): the counting loop with the turning point as the top,
-then the point is stored.  The work per sample is a few vector instructions; the work
-per turning point and per closed cycle is constant (amortised).
+then the point is stored; closed cycles go to a buffer, whose Miner damage
+``add_damage`` computes in vectorised passes (with ``_exp_log``'s exp and log) and adds
+to each channel's compensated sum in the same order.  The work per sample is a few
+vector instructions; the work per turning point and per closed cycle is constant
+(amortised).
 
 Residue bound.  After the counting loop the stack satisfies ``X < Y`` for its top triple,
 and, by induction, for every triple; the ASTM starting-point rule (step 5) also removes
@@ -53,8 +56,7 @@ mean-stress correction code and parameters, and a piecewise power-law S-N curve 
 stress *amplitude* with knots ``s_knots_pa`` (strictly decreasing) at natural-log cycles
 ``log_n_knots`` (``log_s_knots`` = ln of the knots); above the first knot ln N falls with
 inverse slope ``k_above`` (0 clamps N to the first knot's value); below the last knot
-life is infinite when ``tail_infinite`` (no logarithm is evaluated there) or continues
-with inverse slope ``k_tail``.
+life is infinite when ``tail_infinite`` or continues with inverse slope ``k_tail``.
 """
 import math
 
