@@ -85,10 +85,10 @@ class StreamingRainflow:
     with ``record_cycles`` which also tracks sample indices; it starts at
     ``initial_capacity`` points and grows, at least doubling, when a turning point finds
     it full) plus 13 scalars; no sample history is kept (see ``memory_bytes``).  Working
-    memory of a push, not kept between pushes in use: a direction per channel, 16 bytes
-    per event of the block (reversal or first move; the buffer keeps the largest size a
-    block needed) and a buffer of closed cycles awaiting their damage (at most 32,768 rows
-    of 32 bytes, or the largest residue; see ``scratch_bytes``).  A push that would make
+    memory of a push (held between pushes but not state, see ``scratch_bytes``): a
+    direction per channel, 16 bytes per event of the block (reversal or first move; the
+    buffer keeps the largest size a block needed) and a buffer of closed cycles awaiting
+    their damage (at most 32,768 rows of 32 bytes, or the largest residue).  A push that would make
     a residue exceed ``max_residue`` points raises :class:`ResidueOverflowError` before
     any state changes.
 
