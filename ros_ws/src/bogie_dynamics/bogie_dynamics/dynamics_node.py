@@ -26,18 +26,22 @@ from .ros_blocks import ASAP_BLOCKS_PER_TICK, ASAP_TICK_S, BLOCK_QOS, declared, 
 class DynamicsNode(Node):
     def __init__(self, **kwargs):
         super().__init__("dynamics_node", **kwargs)
-        config_file = declared(self, "config_file", "")
-        speed = float(declared(self, "speed_m_s", 60.0 / 3.6))
-        seed = int(declared(self, "seed", 0))
-        left = parse_irregularities(declared(self, "irregularities", ""), seed, "irregularities")
-        right_text = declared(self, "right_irregularities", "")
+        config_file = declared(self, "config_file", "", "vehicle-track model YAML; empty: the thesis's Table 8.2 vehicle")
+        speed = float(declared(self, "speed_m_s", 60.0 / 3.6, "running speed [m/s]"))
+        seed = int(declared(self, "seed", 0, "seed of random irregularity profiles (right rail: seed + 1)"))
+        left_text = declared(self, "irregularities", "",
+                             "left-rail irregularities: YAML list or YAML file path; empty: perfect rail")
+        left = parse_irregularities(left_text, seed, "irregularities")
+        right_text = declared(self, "right_irregularities", "",
+                              "right-rail irregularities (as irregularities); empty: the same as the left rail")
         right = parse_irregularities(right_text, seed + 1, "right_irregularities") if right_text else None
-        bogie = declared(self, "bogie", "leading")
-        self.block_size = int(declared(self, "block_size", 1000))
-        pacing = declared(self, "pacing", "wall_clock")
-        publish_clock = bool(declared(self, "publish_clock", False))
-        self.duration_s = float(declared(self, "duration_s", 0.0))
-        self.wait_for_subscribers = int(declared(self, "wait_for_subscribers", 0))
+        bogie = declared(self, "bogie", "leading", "bogie whose forces are published: leading | trailing")
+        self.block_size = int(declared(self, "block_size", 1000, "samples per message (>= 1)"))
+        pacing = declared(self, "pacing", "wall_clock", "wall_clock (real time) | as_fast_as_possible")
+        publish_clock = bool(declared(self, "publish_clock", False, "publish simulated time on /clock"))
+        self.duration_s = float(declared(self, "duration_s", 0.0, "simulated time to run [s]; <= 0: unlimited"))
+        self.wait_for_subscribers = int(declared(self, "wait_for_subscribers", 0,
+                                                  "start once this many subscribers of /bogie/forces are matched"))
         if self.block_size < 1:
             raise DynamicsInputError(f"block_size: must be >= 1, got {self.block_size}")
         if pacing not in ("wall_clock", "as_fast_as_possible"):

@@ -38,13 +38,14 @@ def parse_channel_map(text: str) -> dict:
 class ReplayNode(Node):
     def __init__(self, **kwargs):
         super().__init__("replay_node", **kwargs)
-        self.path = declared(self, "file", "")
-        self.topic = declared(self, "topic", FORCE_TOPIC)
-        self.mapping = parse_channel_map(declared(self, "channel_map", ""))
-        self.rate = float(declared(self, "rate", 1.0))
-        self.block_size = int(declared(self, "block_size", 100))
-        frame = declared(self, "frame_id", "leading_bogie")
-        self.wait_for_subscribers = int(declared(self, "wait_for_subscribers", 0))
+        self.path = declared(self, "file", "", "log to replay: .csv, .mcap or a rosbag2 bag folder")
+        self.topic = declared(self, "topic", FORCE_TOPIC, "MCAP topic to read")
+        self.mapping = parse_channel_map(declared(self, "channel_map", "", "YAML mapping: source name -> channel name"))
+        self.rate = float(declared(self, "rate", 1.0, "replay speed: 1 as recorded, 2 twice as fast, 0 as fast as possible"))
+        self.block_size = int(declared(self, "block_size", 100, "samples per message for CSV logs"))
+        frame = declared(self, "frame_id", "leading_bogie", "frame_id of CSV blocks (MCAP keeps its own)")
+        self.wait_for_subscribers = int(declared(self, "wait_for_subscribers", 0,
+                                                  "start once this many subscribers of /bogie/forces are matched"))
         if not self.path:
             raise DynamicsInputError("file: no log file given (a .csv or .mcap path)")
         if not (math.isfinite(self.rate) and self.rate >= 0):

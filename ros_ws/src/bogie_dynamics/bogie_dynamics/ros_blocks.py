@@ -11,6 +11,7 @@ import rclpy
 from rclpy.duration import Duration
 from bogie_msgs.msg import ForceBlock as ForceBlockMsg
 from builtin_interfaces.msg import Time
+from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from .force_log import ForceBlock
@@ -50,9 +51,10 @@ def to_msg(block: ForceBlock, sequence: int, frame_id: str | None = None) -> For
     return msg
 
 
-def declared(node, name: str, default):
-    """Declare a parameter and return its value."""
-    return node.declare_parameter(name, default).value
+def declared(node, name: str, default, description: str):
+    """Declare a read-only parameter with its description (``ros2 param describe``) and
+    return its value."""
+    return node.declare_parameter(name, default, ParameterDescriptor(description=description, read_only=True)).value
 
 
 FLUSH_TIMEOUT_S = 5.0

@@ -205,3 +205,18 @@ def test_replay_node_mcap_with_channel_map(ros_context, tmp_path, force_block_ms
     assert list(msgs[2].channel_names) == ["primary_front_left", "secondary_left"]
     assert list(msgs[2].data_n) == [3.0, 2.0, 3.0, 4.0]
     assert node.finished and node.blocks_published == 3
+
+
+def test_parameters_are_described_and_read_only(ros_context, tmp_path):
+    from bogie_dynamics.dynamics_node import DynamicsNode
+    from bogie_dynamics.replay_node import ReplayNode
+
+    log = tmp_path / "forces.csv"
+    write_csv(log)
+    for node in (DynamicsNode(context=ros_context), ReplayNode(context=ros_context, parameter_overrides=params(
+            file=str(log)))):
+        names = [n for n in node._parameters if n != "use_sim_time"]
+        assert len(names) >= 7
+        for descriptor in node.describe_parameters(names):
+            assert descriptor.description and descriptor.read_only, descriptor.name
+        node.destroy_node()
