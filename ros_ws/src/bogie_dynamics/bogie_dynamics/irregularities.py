@@ -42,6 +42,13 @@ def _positive(name: str, value: float, where: str = "irregularity") -> float:
     return value
 
 
+def _raised_cosine(u: np.ndarray, depth_m: float, also=True) -> np.ndarray:
+    """``depth_m / 2 * (1 - cos(2 pi u))`` for u in [0, 1] (and where ``also``), else 0: the
+    one-wavelength cosine shape of indentations, flats and welds (u = distance / length)."""
+    inside = (u >= 0.0) & (u <= 1.0) & also
+    return np.where(inside, 0.5 * depth_m * (1.0 - np.cos(2.0 * np.pi * u)), 0.0)
+
+
 @dataclasses.dataclass(frozen=True)
 class RailIndentation:
     position_m: float
@@ -53,9 +60,7 @@ class RailIndentation:
         _positive("depth_m", self.depth_m, "indentation")
 
     def evaluate(self, x_m: np.ndarray, wheel: int) -> np.ndarray:
-        u = (x_m - self.position_m) / self.length_m
-        inside = (u >= 0.0) & (u <= 1.0)
-        return np.where(inside, 0.5 * self.depth_m * (1.0 - np.cos(2.0 * np.pi * u)), 0.0)
+        return _raised_cosine((x_m - self.position_m) / self.length_m, self.depth_m)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -83,8 +88,7 @@ class WheelFlat:
             return np.zeros_like(x_m)
         rolled = x_m - self.first_contact_m
         u = np.mod(rolled, 2 * np.pi * self.wheel_radius_m) / self.length_m
-        inside = (rolled >= 0.0) & (u <= 1.0)
-        return np.where(inside, 0.5 * self.depth_m * (1.0 - np.cos(2.0 * np.pi * u)), 0.0)
+        return _raised_cosine(u, self.depth_m, also=rolled >= 0.0)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -98,9 +102,7 @@ class WeldJoint:
         _positive("length_m", self.length_m, "weld_joint")
 
     def evaluate(self, x_m: np.ndarray, wheel: int) -> np.ndarray:
-        u = (x_m - self.position_m) / self.length_m
-        inside = (u >= 0.0) & (u <= 1.0)
-        return np.where(inside, -0.5 * self.height_m * (1.0 - np.cos(2.0 * np.pi * u)), 0.0)
+        return _raised_cosine((x_m - self.position_m) / self.length_m, -self.height_m)
 
 
 @dataclasses.dataclass(frozen=True)
