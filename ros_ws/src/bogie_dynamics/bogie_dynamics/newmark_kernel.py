@@ -94,20 +94,27 @@ def _solve_small(A, b, n):
 
 
 @njit(cache=True)
+def _residual(S, d0, d, P, out, nc):
+    """out = d - d0 + S P (the contact equations' residual); returns its squared norm."""
+    res = 0.0
+    for j in range(nc):
+        r = d[j] - d0[j]
+        for l in range(nc):
+            r += S[j, l] * P[l]
+        out[j] = r
+        res += r * r
+    return res
+
+
+@njit(cache=True)
 def _newton(S, d0, d, P, law, ch, klin, tol, max_iter, nc, J, w):
     """Solve d + S P(d) = d0 for the contact compressions d (in place, P updated): Newton with
     step halving on the residual norm; converged when the last update is <= tol [m].
     Returns the number of iterations, or -1. ``w`` is a (6, nc) work array."""
     R, dP, dn, dt_, Pt, dPt = w[0], w[1], w[2], w[3], w[4], w[5]
-    res = 0.0
     for j in range(nc):
         P[j], dP[j] = _contact_force(law, ch, klin, d[j])
-    for j in range(nc):
-        r = d[j] - d0[j]
-        for l in range(nc):
-            r += S[j, l] * P[l]
-        R[j] = r
-        res += r * r
+    res = _residual(S, d0, d, P, R, nc)
     for it in range(1, max_iter + 1):
         for j in range(nc):
             for l in range(nc):
@@ -120,28 +127,17 @@ def _newton(S, d0, d, P, law, ch, klin, tol, max_iter, nc, J, w):
             for j in range(nc):
                 dt_[j] = d[j] + step * dn[j]
                 Pt[j], dPt[j] = _contact_force(law, ch, klin, dt_[j])
-            new_res = 0.0
-            for j in range(nc):
-                r = dt_[j] - d0[j]
-                for l in range(nc):
-                    r += S[j, l] * Pt[l]
-                new_res += r * r
+            new_res = _residual(S, d0, dt_, Pt, R, nc)   # R is recomputed once a step is taken
             if new_res <= res or step < 1e-9:
                 break
             step *= 0.5
         big = 0.0
-        res = 0.0
         for j in range(nc):
             big = max(big, abs(dt_[j] - d[j]))
             d[j] = dt_[j]
             P[j] = Pt[j]
             dP[j] = dPt[j]
-        for j in range(nc):
-            r = d[j] - d0[j]
-            for l in range(nc):
-                r += S[j, l] * P[l]
-            R[j] = r
-            res += r * r
+        res = _residual(S, d0, d, P, R, nc)
         if big <= tol:
             return it
     return -1
