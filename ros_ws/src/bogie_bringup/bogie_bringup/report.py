@@ -43,18 +43,23 @@ def plot_forces(time_s, contact_n, primary_n, secondary_n, path: Path, title: st
     return _save(fig, path)
 
 
-def plot_stress(time_s, stress_pa, labels, path: Path, title: str) -> Path:
-    """Stress history at the worst hotspots."""
+def _curves(x, columns, labels, xlabel: str, ylabel: str, path: Path, title: str, lw: float) -> Path:
+    """One line per column of ``columns`` (n_x, n_curves) against ``x``, labelled."""
     fig, axis = plt.subplots(figsize=(9, 3.5))
-    stress_pa = np.atleast_2d(np.asarray(stress_pa).T).T
+    columns = np.atleast_2d(np.asarray(columns).T).T
     for j, label in enumerate(labels):
-        axis.plot(time_s, stress_pa[:, j] / MPA, lw=0.8, label=label)
-    axis.set_xlabel("time [s]")
-    axis.set_ylabel("stress [MPa]")
+        axis.plot(x, columns[:, j], lw=lw, label=label)
+    axis.set_xlabel(xlabel)
+    axis.set_ylabel(ylabel)
     axis.set_title(title)
     axis.grid(alpha=0.3)
     axis.legend(fontsize=7)
     return _save(fig, path)
+
+
+def plot_stress(time_s, stress_pa, labels, path: Path, title: str) -> Path:
+    """Stress history at the worst hotspots."""
+    return _curves(time_s, np.asarray(stress_pa) / MPA, labels, "time [s]", "stress [MPa]", path, title, 0.8)
 
 
 def plot_rainflow_histogram(ranges_pa, means_pa, counts, path: Path, title: str) -> Path:
@@ -102,16 +107,7 @@ def plot_sn_curve(amplitudes_pa, cycles_to_failure, counted_amplitudes_pa, count
 
 def plot_damage_over_distance(distance_m, damage, labels, path: Path, title: str) -> Path:
     """Accumulated Miner damage of the worst hotspots against distance travelled."""
-    fig, axis = plt.subplots(figsize=(9, 3.5))
-    damage = np.atleast_2d(np.asarray(damage).T).T
-    for j, label in enumerate(labels):
-        axis.plot(np.asarray(distance_m) / 1e3, damage[:, j], lw=1.0, label=label)
-    axis.set_xlabel("distance [km]")
-    axis.set_ylabel("damage D [-]")
-    axis.set_title(title)
-    axis.grid(alpha=0.3)
-    axis.legend(fontsize=7)
-    return _save(fig, path)
+    return _curves(np.asarray(distance_m) / 1e3, damage, labels, "distance [km]", "damage D [-]", path, title, 1.0)
 
 
 @dataclass
