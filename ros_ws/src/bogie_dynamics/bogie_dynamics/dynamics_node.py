@@ -26,7 +26,8 @@ from .ros_blocks import ASAP_BLOCKS_PER_TICK, ASAP_TICK_S, BLOCK_QOS, declared, 
 class DynamicsNode(Node):
     def __init__(self, **kwargs):
         super().__init__("dynamics_node", **kwargs)
-        config_file = declared(self, "config_file", "", "vehicle-track model YAML; empty: the thesis's Table 8.2 vehicle")
+        config_file = declared(self, "config_file", "",
+                               "vehicle-track model YAML; empty: the thesis's Table 8.2 vehicle")
         speed = float(declared(self, "speed_m_s", 60.0 / 3.6, "running speed [m/s]"))
         seed = int(declared(self, "seed", 0, "seed of random irregularity profiles (right rail: seed + 1)"))
         left_text = declared(self, "irregularities", "",

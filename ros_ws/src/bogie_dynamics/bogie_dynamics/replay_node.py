@@ -41,7 +41,8 @@ class ReplayNode(Node):
         self.path = declared(self, "file", "", "log to replay: .csv, .mcap or a rosbag2 bag folder")
         self.topic = declared(self, "topic", FORCE_TOPIC, "MCAP topic to read")
         self.mapping = parse_channel_map(declared(self, "channel_map", "", "YAML mapping: source name -> channel name"))
-        self.rate = float(declared(self, "rate", 1.0, "replay speed: 1 as recorded, 2 twice as fast, 0 as fast as possible"))
+        self.rate = float(declared(self, "rate", 1.0,
+                                   "replay speed: 1 as recorded, 2 twice as fast, 0 as fast as possible"))
         self.block_size = int(declared(self, "block_size", 100, "samples per message for CSV logs"))
         frame = declared(self, "frame_id", "leading_bogie", "frame_id of CSV blocks (MCAP keeps its own)")
         self.wait_for_subscribers = int(declared(self, "wait_for_subscribers", 0,

@@ -237,16 +237,16 @@ def scan_reversals(block, prev_row, dirn, dscr, ev_at, ev_val):
     Per row of a tile of TILE_CHANNELS channels, a branch-free loop (vectorised by the
     compiler) sets a flag per channel and updates its direction; the flagged channels are
     then listed from the non-zero flag words, also without branching (events are rare and
-    unpredictable: a branch per channel would cost more than the loop), and stored.  Rows are
-    prefetched PREFETCH_ROWS ahead.
+    unpredictable: a branch per channel would cost more than the loop), and stored.  Rows
+    are prefetched PREFETCH_ROWS ahead.
 
     Events are listed tile by tile, row by row (so in time order per channel) as ``ev_at``
     = ``row << 32 | channel`` of the sample after the new turning point (unpacked by
-    shifts, not divisions) and ``ev_val`` the turning point's value.  Directions after the block go to the scratch
-    ``dscr`` (float: -1, 0, +1); ``dirn`` and everything else are left untouched, so a block
-    can be refused after this pass.  Returns the number of events (those beyond the
-    buffers' size are counted, not stored: the caller grows the buffers and runs the scan
-    again), or -1 at the first row holding a NaN or an infinity.
+    shifts, not divisions) and ``ev_val`` the turning point's value.  Directions after the
+    block go to the scratch ``dscr`` (float: -1, 0, +1); ``dirn`` and everything else are
+    left untouched, so a block can be refused after this pass.  Returns the number of
+    events (those beyond the buffers' size are counted, not stored: the caller grows the
+    buffers and runs the scan again), or -1 at the first row holding a NaN or an infinity.
     """
     n, nc = block.shape
     cap = ev_at.size
