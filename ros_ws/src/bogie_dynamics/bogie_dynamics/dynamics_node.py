@@ -1,11 +1,13 @@
 """dynamics_node: publishes the simulated suspension forces of one bogie on /bogie/forces and the
 wheel-rail contact forces on /bogie/contact_forces (bogie_msgs/ForceBlock), block by block.
 
-Parameters: config_file ('' = Table 8.2), speed_m_s, irregularities / right_irregularities (YAML
-list or YAML file path; '' = perfect rail / same as left), seed (for random profiles), bogie
-(leading | trailing), block_size (samples per message, default 1000 = 0.1 s), pacing (wall_clock | as_fast_as_possible),
-publish_clock, duration_s (<= 0: unlimited), wait_for_subscribers (start only once this many
-subscribers of /bogie/forces are matched, so a finite run across processes loses no first block). The model runs incrementally, one block per tick.
+Parameters (read-only, described): config_file ('' = Table 8.2), speed_m_s, irregularities /
+right_irregularities (YAML list or YAML file path; '' = perfect rail / same as left), seed (for
+random profiles), bogie (leading | trailing), block_size (samples per message, default 1000 =
+0.1 s), pacing (wall_clock | as_fast_as_possible), publish_clock, duration_s (<= 0: unlimited),
+wait_for_subscribers (start only once this many subscribers of /bogie/forces are matched, so a
+finite run across processes loses no first block). The model runs incrementally, one block per
+tick.
 """
 from __future__ import annotations
 

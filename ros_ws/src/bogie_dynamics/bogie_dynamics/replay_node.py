@@ -1,11 +1,12 @@
 """replay_node: publishes measured suspension forces from a CSV or MCAP log on /bogie/forces
 (bogie_msgs/ForceBlock) with their original time stamps, at 1x or faster.
 
-Parameters: file (.csv, .mcap or a rosbag2 bag folder), topic (MCAP topic to read, default /bogie/forces), channel_map
-(YAML mapping source name -> channel name), rate (1.0 = as recorded, 2.0 = twice as fast, 0 = as
-fast as possible), block_size (samples per message for CSV), frame_id (for CSV; MCAP keeps its
-own), wait_for_subscribers (start once this many subscribers of /bogie/forces are matched). The whole file is checked before the first block goes out, so a bad line stops the node at
-start with the file and line named.
+Parameters (read-only, described): file (.csv, .mcap or a rosbag2 bag folder), topic (MCAP
+topic to read, default /bogie/forces), channel_map (YAML mapping source name -> channel name),
+rate (1.0 = as recorded, 2.0 = twice as fast, 0 = as fast as possible), block_size (samples
+per message for CSV), frame_id (for CSV; MCAP keeps its own), wait_for_subscribers (start once
+this many subscribers of /bogie/forces are matched). The whole file is checked before the
+first block goes out, so a bad line stops the node at start with the file and line named.
 """
 from __future__ import annotations
 
