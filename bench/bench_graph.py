@@ -201,7 +201,8 @@ class Timeline:
 
 def observer_node(context, timeline: Timeline):
     """A node that records every FatigueState's arrival time."""
-    from bogie_fatigue.fatigue_node import STATE_QOS, STATE_TOPIC
+    from bogie_common.qos import STATE_QOS
+    from bogie_fatigue.fatigue_node import STATE_TOPIC
     from bogie_msgs.msg import FatigueState
     from rclpy.node import Node
 
@@ -269,7 +270,8 @@ def run_across_processes(params: Path, log: Path, rate: float, duration_s: float
     """stress_node and fatigue_node as processes; a probe publishes the log and observes states."""
     import rclpy
     from bogie_dynamics.force_log import read_blocks
-    from bogie_dynamics.ros_blocks import BLOCK_QOS, to_msg
+    from bogie_common.qos import BLOCK_QOS
+    from bogie_dynamics.ros_blocks import to_msg
     from bogie_msgs.msg import ForceBlock
     from rclpy.context import Context
     from rclpy.executors import SingleThreadedExecutor

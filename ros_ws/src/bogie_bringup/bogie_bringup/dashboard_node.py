@@ -21,11 +21,10 @@ import sys
 from pathlib import Path
 
 import numpy as np
-import rclpy
+from bogie_common.node_main import run_node
 from bogie_msgs.msg import FatigueState, ForceBlock, StressBlock
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import ParameterDescriptor
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
@@ -195,21 +194,8 @@ class DashboardNode(Node):
 
 
 def main(args=None) -> int:
-    rclpy.init(args=args)
-    try:
-        node = DashboardNode()
-    except DashboardConfigError as error:
-        print(f"dashboard_node: error: {error}", file=sys.stderr)
-        rclpy.try_shutdown()
-        return 2
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    """Entry point of ``ros2 run bogie_bringup dashboard_node``; exit status 2 on bad parameters."""
+    return run_node(DashboardNode, "dashboard_node", args)
 
 
 if __name__ == "__main__":

@@ -8,14 +8,10 @@ from __future__ import annotations
 import time
 
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
+from bogie_common.qos import BLOCK_QOS, STATE_QOS
 from bogie_msgs.msg import FatigueState, ForceBlock
 from bogie_msgs.srv import GetFatigueState
-
-STATE_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
-                       durability=DurabilityPolicy.TRANSIENT_LOCAL)
-BLOCK_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
 
 
 class GraphMonitor(Node):

@@ -23,12 +23,12 @@ from __future__ import annotations
 import functools
 import importlib
 import os
+import sys
 import time
 
-import rclpy
+from bogie_common.node_main import run_node
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import ParameterDescriptor
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy)
@@ -250,20 +250,10 @@ class RecorderNode(Node):
         return super().destroy_node()
 
 
-def main(args=None) -> None:
-    """Console entry point ``recorder_node`` (ros2 run / separate process)."""
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = RecorderNode()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()  # finishes the bag
-        rclpy.try_shutdown()
+def main(args=None) -> int:
+    """Console entry point ``recorder_node`` (ros2 run / separate process); the bag is finished on exit."""
+    return run_node(RecorderNode, "recorder_node", args)
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

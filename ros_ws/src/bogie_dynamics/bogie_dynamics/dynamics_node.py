@@ -18,11 +18,13 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 
+from bogie_common.node_main import run_node
+from bogie_common.qos import BLOCK_QOS
 from bogie_msgs.msg import ForceBlock as ForceBlockMsg
 
 from .errors import DynamicsInputError
 from .force_source import SimulatedForceSource, parse_irregularities
-from .ros_blocks import ASAP_BLOCKS_PER_TICK, ASAP_TICK_S, BLOCK_QOS, declared, run_main, stamp, to_msg
+from .ros_blocks import ASAP_BLOCKS_PER_TICK, ASAP_TICK_S, declared, stamp, to_msg
 
 
 class DynamicsNode(Node):
@@ -132,7 +134,7 @@ class DynamicsNode(Node):
 
 
 def main(args=None) -> int:
-    return run_main(DynamicsNode, "dynamics_node", args)
+    return run_node(DynamicsNode, "dynamics_node", args)
 
 
 if __name__ == "__main__":

@@ -17,11 +17,13 @@ import time
 import yaml
 from rclpy.node import Node
 
+from bogie_common.node_main import run_node
+from bogie_common.qos import BLOCK_QOS
 from bogie_msgs.msg import ForceBlock as ForceBlockMsg
 
 from .errors import DynamicsInputError
 from .force_log import FORCE_TOPIC, read_blocks
-from .ros_blocks import ASAP_BLOCKS_PER_TICK, ASAP_TICK_S, BLOCK_QOS, declared, run_main, to_msg
+from .ros_blocks import ASAP_BLOCKS_PER_TICK, ASAP_TICK_S, declared, to_msg
 
 
 def parse_channel_map(text: str) -> dict:
@@ -97,7 +99,7 @@ class ReplayNode(Node):
 
 
 def main(args=None) -> int:
-    return run_main(ReplayNode, "replay_node", args)
+    return run_node(ReplayNode, "replay_node", args)
 
 
 if __name__ == "__main__":

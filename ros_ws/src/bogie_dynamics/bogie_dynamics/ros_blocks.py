@@ -1,32 +1,22 @@
-"""Conversion of library ForceBlocks to bogie_msgs/ForceBlock and the parameter helpers shared
-by the two nodes (imports rclpy; the library modules never do)."""
+"""Conversion of library ForceBlocks to bogie_msgs/ForceBlock and the parameter helper shared
+by the two nodes (imports ROS message types; the library modules never do)."""
 from __future__ import annotations
 
 import math
 
-import signal
-import sys
-
-import rclpy
-from rclpy.duration import Duration
 from bogie_msgs.msg import ForceBlock as ForceBlockMsg
 from builtin_interfaces.msg import Time
 from rcl_interfaces.msg import ParameterDescriptor
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from .force_log import ForceBlock
 
 
-# docs/conventions.md: force and stress blocks RELIABLE, KEEP_LAST 100, VOLATILE
 # As-fast-as-possible mode of the sources: a timer tick every ASAP_TICK_S [s] publishes up
 # to ASAP_BLOCKS_PER_TICK blocks (fewer while a runner's flow gate holds the source back).
 # Bursts keep the rclpy executor's per-tick overhead off the hot path. The replay's
 # pacing check runs at the same tick.
 ASAP_TICK_S = 2e-3
 ASAP_BLOCKS_PER_TICK = 8
-
-BLOCK_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=100,
-                       durability=DurabilityPolicy.VOLATILE)
 
 
 def stamp(t_s: float) -> Time:
@@ -55,36 +45,3 @@ def declared(node, name: str, default, description: str):
     """Declare a read-only parameter with its description (``ros2 param describe``) and
     return its value."""
     return node.declare_parameter(name, default, ParameterDescriptor(description=description, read_only=True)).value
-
-
-FLUSH_TIMEOUT_S = 5.0
-
-
-def run_main(node_class, name: str, args=None) -> int:
-    """Console entry point: build the node, spin until a finite run is finished or SIGINT /
-    SIGTERM; a bad parameter or input file is one line ``<name>: error: ...`` and status 2."""
-    rclpy.init(args=args)
-
-    def _terminate(signum, frame):
-        raise KeyboardInterrupt
-
-    signal.signal(signal.SIGTERM, _terminate)
-    node = None
-    try:
-        node = node_class()
-        while rclpy.ok() and not node.finished:
-            rclpy.spin_once(node, timeout_sec=0.1)
-        if node.finished:  # let reliable subscribers acknowledge the last blocks before leaving
-            for publisher in node.publishers:
-                publisher.wait_for_all_acked(Duration(seconds=FLUSH_TIMEOUT_S))
-    except KeyboardInterrupt:
-        pass
-    except ValueError as exc:
-        print(f"{name}: error: {' '.join(str(exc).split())}", file=sys.stderr)
-        return 2
-    finally:
-        if node is not None:
-            node.destroy_node()
-        if rclpy.ok():
-            rclpy.shutdown()
-    return 0

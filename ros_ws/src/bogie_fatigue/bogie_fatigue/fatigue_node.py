@@ -27,14 +27,13 @@ import time
 from pathlib import Path
 
 import numpy as np
-import rclpy
-import rclpy.executors
+from bogie_common.node_main import run_node
+from bogie_common.qos import BLOCK_QOS, STATE_QOS
 from bogie_msgs.msg import FatigueState, StressBlock
 from bogie_msgs.srv import GetFatigueState, ResetFatigue
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from . import checkpoint
 from .model_config import PARAMETERS, build_model
@@ -46,10 +45,6 @@ DIAGNOSTICS_TOPIC = "/diagnostics"
 DIAGNOSTICS_PERIOD_S = 1.0
 KEEPALIVE_S = 1.0  # the state is republished at least this often without news
 # docs/conventions.md, QoS.
-BLOCK_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=100,
-                       durability=DurabilityPolicy.VOLATILE)
-STATE_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=10,
-                       durability=DurabilityPolicy.TRANSIENT_LOCAL)
 _LEVEL_BYTES = {OK: DiagnosticStatus.OK, WARN: DiagnosticStatus.WARN, ERROR: DiagnosticStatus.ERROR}
 
 NODE_PARAMETERS = (  # name, default, description, (low, high) or None
@@ -137,6 +132,11 @@ class FatigueNode(Node):
             raise ValueError(f"{error} (set checkpoint.reset_on_start to start anew)") from None
         self.get_logger().info(f"resumed from {p}: last sequence {self.monitor.last_sequence}, "
                                f"{self.monitor.blocks_accepted} blocks")
+
+    def destroy_node(self):
+        """Write the checkpoint (a shutdown loses nothing), then destroy the node."""
+        self.write_checkpoint()
+        return super().destroy_node()
 
     def write_checkpoint(self):
         """Write the checkpoint now (if one is configured); returns its path or ''."""
@@ -249,22 +249,7 @@ class FatigueNode(Node):
 
 def main(argv=None):
     """Entry point of ``ros2 run bogie_fatigue fatigue_node``; exit status 2 on bad parameters."""
-    rclpy.init(args=argv)
-    try:
-        node = FatigueNode()
-    except ValueError as error:
-        print(f"fatigue_node: error: {' '.join(str(error).split())}", file=sys.stderr)
-        rclpy.try_shutdown()
-        return 2
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
-        pass
-    finally:
-        node.write_checkpoint()
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return run_node(FatigueNode, "fatigue_node", argv)
 
 
 if __name__ == "__main__":

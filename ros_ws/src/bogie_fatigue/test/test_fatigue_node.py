@@ -23,7 +23,8 @@ from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 
 from bogie_fatigue import damage  # noqa: E402
-from bogie_fatigue.fatigue_node import BLOCK_QOS, STATE_QOS, FatigueNode  # noqa: E402
+from bogie_common.qos import BLOCK_QOS, STATE_QOS  # noqa: E402
+from bogie_fatigue.fatigue_node import FatigueNode  # noqa: E402
 from bogie_fatigue.model_config import build_model  # noqa: E402
 
 N_HOT, N_SAMPLES, DT = 6, 120, 1e-3

@@ -17,13 +17,12 @@ import array
 import sys
 
 import numpy as np
-import rclpy
-import rclpy.executors
+from bogie_common.node_main import run_node
+from bogie_common.qos import BLOCK_QOS
 from bogie_msgs.msg import ForceBlock, StressBlock
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from .force_blocks import ForceBlockError, block_forces
 from .superposition import MEASURES
@@ -33,8 +32,6 @@ FORCES_TOPIC = "/bogie/forces"
 STRESS_TOPIC = "/bogie/stress"
 DIAGNOSTICS_TOPIC = "/diagnostics"
 # docs/conventions.md: blocks RELIABLE, KEEP_LAST 100, VOLATILE (never dropped silently).
-BLOCK_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=100,
-                       durability=DurabilityPolicy.VOLATILE)
 
 
 class StressNode(Node):
@@ -144,21 +141,7 @@ class StressNode(Node):
 
 def main(argv=None) -> int:
     """Entry point of ``ros2 run bogie_stress stress_node``; exit status 2 on bad parameters."""
-    rclpy.init(args=argv)
-    try:
-        node = StressNode()
-    except ValueError as error:
-        print(f"stress_node: error: {' '.join(str(error).split())}", file=sys.stderr)
-        rclpy.try_shutdown()
-        return 2
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return run_node(StressNode, "stress_node", argv)
 
 
 if __name__ == "__main__":

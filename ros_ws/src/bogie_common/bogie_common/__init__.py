@@ -1,0 +1,1 @@
+"""What the bogie nodes share: QoS profiles (``qos``) and the node entry point (``node_main``)."""

@@ -1,0 +1,45 @@
+"""The console entry point of every bogie node (``ros2 run <package> <node>``).
+
+``run_node(NodeClass, "name")`` builds the node and spins it with a single-threaded
+executor until SIGINT / SIGTERM (rclpy's own handlers shut the context down between
+callbacks, so a callback is never cut in half) or, for a finite source (a node whose
+``finished`` attribute becomes true), until it has finished and its reliable subscribers
+have acknowledged the last messages. The node's ``destroy_node`` does its own shutdown
+work (a checkpoint, a bag's summary) and always runs. A bad parameter or input, reported
+by the node as a ``ValueError`` while it is built, becomes one line ``<name>: error: ...``
+on stderr and exit status 2.
+"""
+from __future__ import annotations
+
+import sys
+
+import rclpy
+from rclpy.duration import Duration
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+
+FLUSH_TIMEOUT_S = 5.0   # how long a finished source waits for its last messages to be acknowledged
+
+
+def run_node(node_class, name: str, args=None) -> int:
+    """Build ``node_class()``, spin it as described above; returns the exit status."""
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = node_class()
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        while rclpy.ok() and not getattr(node, "finished", False):
+            executor.spin_once(timeout_sec=0.1)
+        if getattr(node, "finished", False):
+            for publisher in node.publishers:
+                publisher.wait_for_all_acked(Duration(seconds=FLUSH_TIMEOUT_S))
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except ValueError as error:
+        print(f"{name}: error: {' '.join(str(error).split())}", file=sys.stderr)
+        return 2
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0

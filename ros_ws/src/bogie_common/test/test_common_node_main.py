@@ -1,0 +1,59 @@
+"""run_node, the nodes' console entry point: exit status, error line, finite sources, shutdown work."""
+import pytest
+
+rclpy = pytest.importorskip("rclpy", reason="ROS 2 (rclpy) not on the path: source env.sh")
+from rclpy.node import Node  # noqa: E402
+from std_msgs.msg import Int32  # noqa: E402
+
+from bogie_common.node_main import run_node  # noqa: E402
+from bogie_common.qos import BLOCK_QOS, STATE_QOS  # noqa: E402
+
+
+@pytest.fixture
+def own_domain(monkeypatch, ros_domain_id):
+    """run_node initialises the default context: give it a domain of its own."""
+    monkeypatch.setenv("ROS_DOMAIN_ID", str(ros_domain_id))
+
+
+def test_a_bad_parameter_is_one_error_line_and_status_2(own_domain, capsys):
+    class Refuses(Node):
+        def __init__(self):
+            raise ValueError("speed_m_s: must be > 0,\n   got -1")
+
+    assert run_node(Refuses, "refusing_node", args=[]) == 2
+    assert capsys.readouterr().err == "refusing_node: error: speed_m_s: must be > 0, got -1\n"
+    assert not rclpy.ok()
+
+
+def test_a_finite_source_runs_until_finished_then_cleans_up(own_domain):
+    events = []
+
+    class Counts(Node):
+        def __init__(self):
+            super().__init__("counting_node")
+            self.finished = False
+            self.pub = self.create_publisher(Int32, "/count", BLOCK_QOS)
+            self.sent = 0
+            self.create_timer(0.01, self._tick)
+
+        def _tick(self):
+            self.pub.publish(Int32(data=self.sent))
+            self.sent += 1
+            self.finished = self.sent == 5
+
+        def destroy_node(self):
+            events.append(("destroyed", self.sent))
+            return super().destroy_node()
+
+    assert run_node(Counts, "counting_node", args=[]) == 0
+    assert events == [("destroyed", 5)]
+    assert not rclpy.ok()
+
+
+def test_profiles_follow_the_conventions():
+    from rclpy.qos import DurabilityPolicy, HistoryPolicy, ReliabilityPolicy
+
+    assert (BLOCK_QOS.reliability, BLOCK_QOS.history, BLOCK_QOS.depth, BLOCK_QOS.durability) == (
+        ReliabilityPolicy.RELIABLE, HistoryPolicy.KEEP_LAST, 100, DurabilityPolicy.VOLATILE)
+    assert (STATE_QOS.reliability, STATE_QOS.depth, STATE_QOS.durability) == (
+        ReliabilityPolicy.RELIABLE, 10, DurabilityPolicy.TRANSIENT_LOCAL)
