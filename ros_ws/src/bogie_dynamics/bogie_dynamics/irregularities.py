@@ -49,18 +49,33 @@ def _raised_cosine(u: np.ndarray, depth_m: float, also=True) -> np.ndarray:
     return np.where(inside, 0.5 * depth_m * (1.0 - np.cos(2.0 * np.pi * u)), 0.0)
 
 
+class _RailFixedCosine:
+    """A raised cosine fixed on the rail, from ``position_m`` over ``length_m``, the same
+    for every wheel: subclasses name their kind and positive fields and give the signed
+    depth (positive: a dip)."""
+
+    KIND = ""
+    POSITIVE = ()
+
+    def __post_init__(self):
+        for name in self.POSITIVE:
+            _positive(name, getattr(self, name), self.KIND)
+
+    def evaluate(self, x_m: np.ndarray, wheel: int) -> np.ndarray:
+        return _raised_cosine((x_m - self.position_m) / self.length_m, self.signed_depth_m())
+
+
 @dataclasses.dataclass(frozen=True)
-class RailIndentation:
+class RailIndentation(_RailFixedCosine):
     position_m: float
     length_m: float
     depth_m: float
 
-    def __post_init__(self):
-        _positive("length_m", self.length_m, "indentation")
-        _positive("depth_m", self.depth_m, "indentation")
+    KIND = "indentation"
+    POSITIVE = ("length_m", "depth_m")
 
-    def evaluate(self, x_m: np.ndarray, wheel: int) -> np.ndarray:
-        return _raised_cosine((x_m - self.position_m) / self.length_m, self.depth_m)
+    def signed_depth_m(self) -> float:
+        return self.depth_m
 
 
 @dataclasses.dataclass(frozen=True)
@@ -92,17 +107,16 @@ class WheelFlat:
 
 
 @dataclasses.dataclass(frozen=True)
-class WeldJoint:
+class WeldJoint(_RailFixedCosine):
     position_m: float
     height_m: float
     length_m: float
 
-    def __post_init__(self):
-        _positive("height_m", self.height_m, "weld_joint")
-        _positive("length_m", self.length_m, "weld_joint")
+    KIND = "weld_joint"
+    POSITIVE = ("height_m", "length_m")
 
-    def evaluate(self, x_m: np.ndarray, wheel: int) -> np.ndarray:
-        return _raised_cosine((x_m - self.position_m) / self.length_m, -self.height_m)
+    def signed_depth_m(self) -> float:
+        return -self.height_m
 
 
 @dataclasses.dataclass(frozen=True)
