@@ -22,7 +22,7 @@ from typing import Any, Mapping
 
 import yaml
 
-from .errors import ConfigError
+from .errors import ConfigError, DynamicsInputError
 
 DEFAULT_CONFIG_NAME = "table_8_2.yaml"
 
@@ -330,6 +330,13 @@ def validate(cfg: ModelConfig) -> None:
         raise ConfigError(f"{where}: vehicle.wheelbase_m: must be shorter than bogie_centre_distance_m")
 
 
+def invalid_yaml(source: str, exc: yaml.YAMLError, error: type = ConfigError) -> DynamicsInputError:
+    """The error for text that is not YAML: ``<source>:<line>: invalid YAML: <problem>``."""
+    mark = getattr(exc, "problem_mark", None)
+    line = f":{mark.line + 1}" if mark else ""
+    return error(f"{source}{line}: invalid YAML: {getattr(exc, 'problem', exc)}")
+
+
 def load_config(path: str | Path | None = None) -> ModelConfig:
     """Load and validate a YAML model configuration; ``None`` gives the Table 8.2 default."""
     if path is None:
@@ -345,9 +352,7 @@ def load_config(path: str | Path | None = None) -> ModelConfig:
     try:
         node = yaml.compose(text)
     except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        line = f":{mark.line + 1}" if mark else ""
-        raise ConfigError(f"{source}{line}: invalid YAML: {getattr(exc, 'problem', exc)}") from None
+        raise invalid_yaml(source, exc) from None
     if node is None:
         raise ConfigError(f"{source}: empty configuration")
     lines: dict = {}

@@ -14,7 +14,7 @@ from typing import Any, Sequence
 import numpy as np
 import yaml
 
-from .config import ModelConfig, default_config, load_config
+from .config import ModelConfig, default_config, invalid_yaml, load_config
 from .errors import DynamicsInputError
 from .force_log import CONTACT_CHANNELS, FORCE_CHANNELS, ForceBlock
 from .irregularities import irregularity_from_dict
@@ -40,9 +40,7 @@ def parse_irregularities(text: str | Sequence | None, seed: int, parameter: str 
         try:
             items = yaml.safe_load(text)
         except yaml.YAMLError as exc:
-            mark = getattr(exc, "problem_mark", None)
-            line = f" line {mark.line + 1}" if mark else ""
-            raise DynamicsInputError(f"{source}:{line} invalid YAML: {getattr(exc, 'problem', exc)}") from None
+            raise invalid_yaml(source, exc, DynamicsInputError) from None
     if isinstance(items, dict):
         items = [items]
     if not isinstance(items, list):
