@@ -37,6 +37,7 @@ from rclpy.node import Node  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 
 from bogie_bringup.dashboard_node import DashboardNode  # noqa: E402
+from bogie_common.testing import wait_for  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[4]
 ARTIFACTS = REPO / "build" / "artifacts"
@@ -197,16 +198,6 @@ return {stamp: big.dataset.stamp || null, value: big.dataset.value || null, key:
         stress_points: document.querySelector('#stress-plot polygon').getAttribute('points') || '',
         recorder_file: document.getElementById('recorder-file').textContent};
 """
-
-
-def wait_for(condition, timeout_s: float, what: str):
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        value = condition()
-        if value:
-            return value
-        time.sleep(0.1)
-    raise AssertionError(f"timed out after {timeout_s} s waiting for {what}")
 
 
 def shown_percent(text: str) -> float:

@@ -10,7 +10,6 @@ import os
 import subprocess
 import sys
 import threading
-import time
 import urllib.error
 import urllib.request
 
@@ -24,6 +23,7 @@ from rclpy.parameter import Parameter  # noqa: E402
 
 from bogie_bringup.dashboard import DashboardConfigError  # noqa: E402
 from bogie_bringup.dashboard_node import PARAMETERS, DashboardNode  # noqa: E402
+from bogie_common.testing import wait_for  # noqa: E402
 
 TOKEN = "node-test-token-abcdefghijk"
 
@@ -66,16 +66,6 @@ def spun(ros_context):
     thread.join(timeout=10)
     for node in nodes:
         node.destroy_node()
-
-
-def wait_for(condition, timeout_s=15.0, what="a condition"):
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        value = condition()
-        if value:
-            return value
-        time.sleep(0.05)
-    raise AssertionError(f"timed out waiting for {what}")
 
 
 def test_parameters_are_declared_read_only_with_descriptions(ros_context, spun):

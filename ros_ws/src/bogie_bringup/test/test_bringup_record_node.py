@@ -25,6 +25,7 @@ from rosbags.rosbag2 import Reader as Rosbag2Reader
 from std_msgs.msg import Int32, String
 
 from bogie_bringup.recorder_node import PARAMETERS, RecorderNode
+from bogie_common.testing import spin_until
 from bogie_bringup.recording import is_complete
 
 sys.path.insert(0, os.path.dirname(__file__))
@@ -33,13 +34,6 @@ import test_bringup_record_reference as ref  # noqa: E402
 STORE = ref.reference_typestore()
 RCLPY_TYPES = {"/bogie/forces": ForceBlock, "/bogie/stress": StressBlock,
                "/bogie/fatigue_state": FatigueState, "/diagnostics": DiagnosticArray}
-
-
-def spin_until(executor, condition, timeout_s=15.0):
-    deadline = time.monotonic() + timeout_s
-    while not condition():
-        assert time.monotonic() < deadline, "timed out"
-        executor.spin_once(timeout_sec=0.05)
 
 
 def make_recorder(context, tmp_path, **parameters):
@@ -56,10 +50,10 @@ def test_every_published_message_is_recorded_and_reads_back_equal(ros_context, t
     source = Node("source", context=ros_context)
     executor.add_node(recorder)
     executor.add_node(source)
-    spin_until(executor, lambda: True)
+    executor.spin_once(timeout_sec=0.05)
     publishers = {topic: source.create_publisher(cls, topic, 100)
                   for topic, cls in RCLPY_TYPES.items()}  # appear after the recorder
-    spin_until(executor, lambda: all(p.get_subscription_count() > 0
+    assert spin_until(executor, lambda: all(p.get_subscription_count() > 0
                                      for p in publishers.values()))
     published = []
     before = time.time_ns()
@@ -69,8 +63,8 @@ def test_every_published_message_is_recorded_and_reads_back_equal(ros_context, t
                 bytes(STORE.serialize_cdr(sample, ref.TOPIC_TYPES[topic])), RCLPY_TYPES[topic])
             publishers[topic].publish(msg)
             published.append((topic, msg))
-        spin_until(executor, lambda: True)
-    spin_until(executor, lambda: all(recorder.writer.status.messages_by_topic.get(t) == 5
+        executor.spin_once(timeout_sec=0.05)
+    assert spin_until(executor, lambda: all(recorder.writer.status.messages_by_topic.get(t) == 5
                                      for t in RCLPY_TYPES))
     after = time.time_ns()
     type_hashes = {t: str(source.get_publishers_info_by_topic(t)[0].topic_type_hash)
@@ -130,7 +124,7 @@ def test_status_on_diagnostics_pattern_and_unrecordable_topics(ros_context, ros_
     statuses = []
     source.create_subscription(DiagnosticArray, "/diagnostics",
                                lambda m: statuses.extend(m.status), 10)
-    spin_until(executor, lambda: forces.get_subscription_count() > 0)
+    assert spin_until(executor, lambda: forces.get_subscription_count() > 0)
     sample = ref.sample_messages(STORE, 1)["/bogie/forces"]
     for _ in range(3):
         forces.publish(deserialize_message(
@@ -140,7 +134,7 @@ def test_status_on_diagnostics_pattern_and_unrecordable_topics(ros_context, ros_
         mine = [s for s in statuses if s.name == "recorder_node: recording"]
         return {kv.key: kv.value for kv in mine[-1].values} if mine else {}
 
-    spin_until(executor, lambda: latest().get("messages_written") == "3")
+    assert spin_until(executor, lambda: latest().get("messages_written") == "3")
     values = latest()
     status = [s for s in statuses if s.name == "recorder_node: recording"][-1]
     assert status.level == status.WARN and "/bogie/mixed" in values["not_recorded"]

@@ -24,6 +24,7 @@ from rclpy.parameter import Parameter  # noqa: E402
 
 from bogie_fatigue import damage  # noqa: E402
 from bogie_common.qos import BLOCK_QOS, STATE_QOS  # noqa: E402
+from bogie_common.testing import spin_until  # noqa: E402
 from bogie_fatigue.fatigue_node import FatigueNode  # noqa: E402
 from bogie_fatigue.model_config import build_model  # noqa: E402
 
@@ -56,13 +57,6 @@ def message(seq, block, element_ids=None):
     msg.speed_m_s = 25.0
     msg.distance_m = 25.0 * seq * N_SAMPLES * DT
     return msg
-
-
-def spin_until(executor, condition, timeout_s=20.0):
-    deadline = time.monotonic() + timeout_s
-    while not condition() and time.monotonic() < deadline:
-        executor.spin_once(timeout_sec=0.02)
-    return condition()
 
 
 def call(executor, client, request, timeout_s=20.0, attempts=1):

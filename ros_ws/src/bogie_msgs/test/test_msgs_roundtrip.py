@@ -17,6 +17,7 @@ from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.qos import QoSProfile, ReliabilityPolicy, HistoryPolicy  # noqa: E402
 from rclpy.serialization import deserialize_message, serialize_message  # noqa: E402
 
+from bogie_common.testing import spin_until  # noqa: E402
 from bogie_msgs.msg import FatigueState, ForceBlock, StressBlock  # noqa: E402
 from bogie_msgs.srv import GetFatigueState, ResetFatigue  # noqa: E402
 
@@ -107,14 +108,6 @@ def test_service_types_serialize():
     reset_response = ResetFatigue.Response(success=True, message="reset")
     for msg in (request, response, reset, reset_response):
         assert_same(deserialize_message(serialize_message(msg), type(msg)), msg)
-
-
-def spin_until(executor, predicate, timeout_s=20.0):
-    import time
-    deadline = time.monotonic() + timeout_s
-    while not predicate() and time.monotonic() < deadline:
-        executor.spin_once(timeout_sec=0.05)
-    return predicate()
 
 
 @pytest.mark.parametrize("name", MESSAGES)

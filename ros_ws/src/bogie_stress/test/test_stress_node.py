@@ -6,7 +6,6 @@ status on /diagnostics and no stress block; the next good block is still served.
 """
 from __future__ import annotations
 
-import time
 
 import numpy as np
 import pytest
@@ -18,6 +17,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus  # noqa: E402
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 
+from bogie_common.testing import spin_until  # noqa: E402
 from bogie_stress import UnitStressTable  # noqa: E402
 from bogie_stress.stress_node import StressNode  # noqa: E402
 
@@ -45,13 +45,6 @@ def force_block(sequence, channels, forces, n_samples=None):
     block.speed_m_s = 20.0
     block.distance_m = 1.5 * sequence
     return block
-
-
-def spin_until(executor, condition, timeout_s=10.0):
-    deadline = time.monotonic() + timeout_s
-    while not condition() and time.monotonic() < deadline:
-        executor.spin_once(timeout_sec=0.05)
-    return condition()
 
 
 def test_force_blocks_in_stress_blocks_out(ros_context, table_file):
