@@ -6,6 +6,8 @@ status on /diagnostics and no stress block; the next good block is still served.
 """
 from __future__ import annotations
 
+import contextlib
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -47,22 +49,33 @@ def force_block(sequence, channels, forces, n_samples=None):
     return block
 
 
-def test_force_blocks_in_stress_blocks_out(ros_context, table_file):
-    node = StressNode(context=ros_context, parameter_overrides=[
-        Parameter("table_path", value=str(table_file)),
-        Parameter("hotspots", value=HOTSPOTS),
-        Parameter("measure", value="max_principal")])
-    peer = rclpy.create_node("peer", context=ros_context)
-    received, diagnostics = [], []
-    peer.create_subscription(bogie_msgs.StressBlock, "/bogie/stress", received.append, 10)
-    peer.create_subscription(DiagnosticArray, "/diagnostics", diagnostics.append, 10)
-    pub = peer.create_publisher(bogie_msgs.ForceBlock, "/bogie/forces", 10)
-    executor = SingleThreadedExecutor(context=ros_context)
-    executor.add_node(node)
-    executor.add_node(peer)
+@contextlib.contextmanager
+def stress_graph(context, table_file, **parameters):
+    """A StressNode (``table_path`` = table_file, further parameters as given) and a peer
+    that publishes force blocks and collects stress blocks and diagnostics, matched."""
+    node = StressNode(context=context, parameter_overrides=[Parameter("table_path", value=str(table_file))] + [
+        Parameter(name, value=value) for name, value in parameters.items()])
+    peer = rclpy.create_node("peer", context=context)
+    graph = SimpleNamespace(node=node, received=[], diagnostics=[],
+                            pub=peer.create_publisher(bogie_msgs.ForceBlock, "/bogie/forces", 100),
+                            executor=SingleThreadedExecutor(context=context))
+    peer.create_subscription(bogie_msgs.StressBlock, "/bogie/stress", graph.received.append, 100)
+    peer.create_subscription(DiagnosticArray, "/diagnostics", graph.diagnostics.append, 100)
+    graph.executor.add_node(node)
+    graph.executor.add_node(peer)
     try:
-        assert spin_until(executor, lambda: pub.get_subscription_count() > 0)
-        assert spin_until(executor, lambda: node.count_publishers("/bogie/forces") > 0)
+        assert spin_until(graph.executor, lambda: graph.pub.get_subscription_count() > 0)
+        assert spin_until(graph.executor, lambda: node.count_publishers("/bogie/forces") > 0)
+        yield graph
+    finally:
+        graph.executor.shutdown()
+        node.destroy_node()
+        peer.destroy_node()
+
+
+def test_force_blocks_in_stress_blocks_out(ros_context, table_file):
+    with stress_graph(ros_context, table_file, hotspots=HOTSPOTS, measure="max_principal") as graph:
+        received, diagnostics = graph.received, graph.diagnostics
         rng = np.random.default_rng(7)
         good = [rng.normal(scale=5e4, size=(50, 2)) + 4e4 for _ in range(2)]
         # Block 1 lists the channels in the other order: the node must reorder columns.
@@ -74,12 +87,8 @@ def test_force_blocks_in_stress_blocks_out(ros_context, table_file):
                   force_block(5, ["A", "B"], np.zeros((3, 2)), n_samples=4),  # shape
                   force_block(6, ["A", "B"], good[0])]                        # still served
         for block in blocks:
-            pub.publish(block)
-        assert spin_until(executor, lambda: len(received) == 3 and len(diagnostics) >= 4)
-    finally:
-        executor.shutdown()
-        node.destroy_node()
-        peer.destroy_node()
+            graph.pub.publish(block)
+        assert spin_until(graph.executor, lambda: len(received) == 3 and len(diagnostics) >= 4)
 
     library = UnitStressTable.load(table_file).select(HOTSPOTS)
     for out, (sequence, forces) in zip(received, [(0, good[0]), (1, good[1]), (6, good[0])]):
@@ -111,26 +120,12 @@ def test_bad_parameters_are_errors(ros_context, table_file, tmp_path):
 def test_sequence_gaps_reported_and_repeats_rejected(ros_context, table_file):
     """A gap is counted and reported (WARN); a repeated or older block is refused (ERROR),
     since passing it on would count its stress twice in the fatigue node."""
-    node = StressNode(context=ros_context, parameter_overrides=[
-        Parameter("table_path", value=str(table_file)), Parameter("hotspots", value=HOTSPOTS)])
-    peer = rclpy.create_node("peer", context=ros_context)
-    received, diagnostics = [], []
-    peer.create_subscription(bogie_msgs.StressBlock, "/bogie/stress", received.append, 100)
-    peer.create_subscription(DiagnosticArray, "/diagnostics", diagnostics.append, 100)
-    pub = peer.create_publisher(bogie_msgs.ForceBlock, "/bogie/forces", 100)
-    executor = SingleThreadedExecutor(context=ros_context)
-    executor.add_node(node)
-    executor.add_node(peer)
-    forces = np.full((5, 2), 1e4)
-    try:
-        assert spin_until(executor, lambda: pub.get_subscription_count() > 0)
+    with stress_graph(ros_context, table_file, hotspots=HOTSPOTS) as graph:
+        node, received, diagnostics = graph.node, graph.received, graph.diagnostics
+        forces = np.full((5, 2), 1e4)
         for sequence in (0, 1, 4, 4, 2, 5):  # gap 2..3, then a repeat and an old block
-            pub.publish(force_block(sequence, ["A", "B"], forces))
-        assert spin_until(executor, lambda: node.blocks_received == 6 and len(received) == 4)
-    finally:
-        executor.shutdown()
-        node.destroy_node()
-        peer.destroy_node()
+            graph.pub.publish(force_block(sequence, ["A", "B"], forces))
+        assert spin_until(graph.executor, lambda: node.blocks_received == 6 and len(received) == 4)
     assert [out.source_sequence for out in received] == [0, 1, 4, 5]
     assert node.sequence_gaps == 1 and node.blocks_rejected == 2 and node.blocks_published == 4
     levels = [(status.level, status.message) for report in diagnostics for status in report.status]
