@@ -24,7 +24,7 @@ from bogie_msgs.msg import ForceBlock as ForceBlockMsg
 
 from .errors import DynamicsInputError
 from .force_source import SimulatedForceSource, parse_irregularities
-from .ros_blocks import ASAP_BLOCKS_PER_TICK, ASAP_TICK_S, declared, stamp, to_msg
+from .ros_blocks import ASAP_BLOCKS_PER_TICK, ASAP_TICK_S, declared, finish, stamp, to_msg
 
 
 class DynamicsNode(Node):
@@ -127,10 +127,7 @@ class DynamicsNode(Node):
         self.pub_diag.publish(msg)
 
     def _finish(self) -> None:
-        if not self.finished:
-            self.finished = True
-            self.timer.cancel()
-            self.get_logger().info(f"finished: {self.source.time_s:.4f} s simulated, {self.sequence} blocks")
+        finish(self, f"finished: {self.source.time_s:.4f} s simulated, {self.sequence} blocks")
 
 
 def main(args=None) -> int:

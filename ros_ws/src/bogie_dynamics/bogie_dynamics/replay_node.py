@@ -23,7 +23,7 @@ from bogie_msgs.msg import ForceBlock as ForceBlockMsg
 
 from .errors import DynamicsInputError
 from .force_log import FORCE_TOPIC, read_blocks
-from .ros_blocks import ASAP_BLOCKS_PER_TICK, ASAP_TICK_S, declared, to_msg
+from .ros_blocks import ASAP_BLOCKS_PER_TICK, ASAP_TICK_S, declared, finish, to_msg
 
 
 def parse_channel_map(text: str) -> dict:
@@ -92,10 +92,8 @@ class ReplayNode(Node):
             burst += 1
             if self.rate == 0 and burst == ASAP_BLOCKS_PER_TICK:
                 break
-        if self.next_block is None and not self.finished:
-            self.finished = True
-            self.timer.cancel()
-            self.get_logger().info(f"replay finished: {self.sequence} blocks")
+        if self.next_block is None:
+            finish(self, f"replay finished: {self.sequence} blocks")
 
 
 def main(args=None) -> int:

@@ -41,6 +41,15 @@ def to_msg(block: ForceBlock, sequence: int, frame_id: str | None = None) -> For
     return msg
 
 
+def finish(node, message: str) -> None:
+    """End a finite source once: ``finished`` set (``run_node`` then waits for the last
+    blocks to be acknowledged and exits), its timer stopped, ``message`` logged."""
+    if not node.finished:
+        node.finished = True
+        node.timer.cancel()
+        node.get_logger().info(message)
+
+
 def declared(node, name: str, default, description: str):
     """Declare a read-only parameter with its description (``ros2 param describe``) and
     return its value."""
