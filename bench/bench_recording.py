@@ -1,23 +1,29 @@
 """Benchmark: what the recorder costs on a train computer (issue 16): disk per 24 h and memory.
 
 1. Volume. The default live configuration (``config/default.yaml``: dynamics at 80 km/h on
-   FRA class 4, the built-in frame model's hotspots, the fatigue model, the recorder) is run
-   as fast as possible for ``--sim-s`` simulated seconds, with the recorder of today's
+   FRA class 4, paced to wall-clock time, the built-in frame model's hotspots, the fatigue
+   model, the recorder) runs ``--sim-s`` seconds, with the recorder of today's
    configuration (the suspension forces, the fatigue state and /diagnostics in full) and
    with the recorder of the configuration before issue 16 (every /bogie topic: also the
-   contact forces and the stress blocks). Printed: bytes per simulated second and GB per
-   24 h of each, per topic (the same run recorded topic by topic), and their ratio.
-   Then the recorded forces are replayed offline (``bogie life``, the library path the
-   replay node takes) and the damage compared with the live run's: it must be identical.
+   contact forces and the stress blocks). Printed: bytes per second and GB per 24 h of
+   each and their ratio, and, for the three block topics, what each costs alone (runs as
+   fast as possible: their volume follows simulated time). The fatigue model's S-N curve is
+   given the Haibach continuation for these runs, so that 60 s of track do damage; then the
+   recorded forces are replayed offline (``bogie life``, the library path the replay node
+   takes) and the damage compared with the live run's: it must be identical.
 2. Memory. ``recorder_node`` in-process records one hour of the live traffic (force
-   blocks of 1000 x 6 samples at 10 blocks/s, fatigue states of the 50 hotspots at 2/s,
+   blocks of 1000 x 6 samples at 10 blocks/s, of random content so that zstd cannot shrink
+   them away and the files really split; fatigue states of 50 hotspots at 2/s;
    diagnostics at 5/s), published as fast as possible through DDS from a peer node, with
-   the live configuration's 256 MiB splits and, for comparison, without splitting. The
-   process's resident memory is sampled every 6 simulated minutes; printed: the slope of a
-   least-squares line [MiB per simulated hour] over the second half (after the warm-up).
+   the live configuration's 256 MiB splits (and 1 GiB of retention) and without splitting;
+   and, for comparison, ``--before-h`` hours of the traffic before issue 16 (stress blocks
+   of 50 hotspots at 10/s too: each closes a chunk, whose index a file keeps until it is
+   finished), without and with splitting. The process's resident memory is sampled 20 times;
+   printed: the slope of a least-squares line [MiB per simulated hour] over the
+   second half (after the warm-up).
 
-    python bench/bench_recording.py               # 60 s simulated, 1 h soak (~10 min, loaded machine)
-    python bench/bench_recording.py --quick       # 20 s simulated, 15 min soak
+    python bench/bench_recording.py               # 60 s live, 1 h soaks (~25 min on a loaded machine)
+    python bench/bench_recording.py --quick       # 20 s live, 15 min soaks
 
 The machine is shared (2 cores, other engineers' jobs): timings are not the point here;
 the load average is printed anyway.
@@ -53,12 +59,13 @@ def bag_bytes(folder: Path) -> int:
     return sum(p.stat().st_size for p in folder.glob("*.mcap"))
 
 
-def live_config(work: Path, sim_s: float, recorder: dict) -> Path:
-    """The default configuration, as fast as possible for ``sim_s``, recording into ``work``."""
+def live_config(work: Path, sim_s: float, recorder: dict, pacing: str = "wall_clock") -> Path:
+    """The default configuration for ``sim_s`` (Haibach continuation), recording into ``work``."""
     from bogie_bringup.params_file import read_sections
 
     sections = read_sections(CONFIG)
-    sections["dynamics_node"].update(pacing="as_fast_as_possible", duration_s=sim_s, wait_for_subscribers=2)
+    sections["dynamics_node"].update(pacing=pacing, duration_s=sim_s, wait_for_subscribers=2)
+    sections["fatigue_node"].setdefault("sn", {})["continuation"] = "haibach"
     sections["recorder_node"].update(output_dir=str(work), **recorder)
     path = work / f"{recorder['bag_name']}.yaml"
     path.write_text(yaml.safe_dump({f"/**/{k}": {"ros__parameters": v} for k, v in sections.items()},
@@ -71,13 +78,13 @@ def volume(work: Path, sim_s: float) -> None:
     from bogie_bringup.recording.bag_cli import bag_info
     from bogie_bringup.run_cli import run_graph
 
-    print(f"== volume: default live configuration, {sim_s:g} s simulated as fast as possible")
+    print(f"== volume: default live configuration, {sim_s:g} s paced to wall-clock time")
     work.mkdir(parents=True, exist_ok=True)
     rows = {}
     for name, recorder in (("live (issue 16)", {}), ("before issue 16", BEFORE)):
         started = time.monotonic()
         config = live_config(work, sim_s, dict(recorder, bag_name=name.split()[0]))
-        state = run_graph(config, quiet=True, timeout_s=20 * sim_s + 300)
+        state = run_graph(config, quiet=True, timeout_s=20 * sim_s + 600)
         bag = work / name.split()[0]
         size = bag_bytes(bag)
         info = bag_info(str(bag))
@@ -96,22 +103,25 @@ def volume(work: Path, sim_s: float) -> None:
             if not same:
                 raise SystemExit("replay differs from the live run")
     per_topic = {}
-    for topic in ("/bogie/forces", "/bogie/contact_forces", "/bogie/stress", "/bogie/fatigue_state", "/diagnostics"):
+    for topic in ("/bogie/forces", "/bogie/contact_forces", "/bogie/stress"):
         name = topic.strip("/").replace("/", "_")
         config = live_config(work, sim_s, {"bag_name": name, "topics": [topic], "pattern": "",
-                                           "split_size_bytes": 0, "max_total_bytes": 0})
-        run_graph(config, quiet=True, timeout_s=20 * sim_s + 300)
+                                           "split_size_bytes": 0, "max_total_bytes": 0}, "as_fast_as_possible")
+        run_graph(config, quiet=True, timeout_s=20 * sim_s + 600)
         per_topic[topic] = bag_bytes(work / name)
-    print("per topic (recorded alone, zstd):")
+    print("block topics alone (zstd, per simulated second):")
     for topic, size in per_topic.items():
         print(f"    {topic:24s} {size / sim_s / 1e3:9.1f} kB/s  {size / sim_s * DAY_S / 1e9:7.1f} GB/24h")
     print(f"reduction: {rows['before issue 16'] / rows['live (issue 16)']:.1f}x")
 
 
-def soak(work: Path, hours: float, split_size_bytes: int) -> float:
-    """RSS slope [MiB per simulated hour] of recorder_node recording ``hours`` of live traffic."""
+def soak(work: Path, hours: float, split_size_bytes: int, with_stress: bool = False) -> float:
+    """RSS slope [MiB per simulated hour] of recorder_node recording ``hours`` of live traffic
+    (``with_stress``: the traffic recorded before issue 16, stress blocks too)."""
     import rclpy
-    from bogie_msgs.msg import FatigueState, ForceBlock
+    import array
+
+    from bogie_msgs.msg import FatigueState, ForceBlock, StressBlock
     from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
     from rclpy.context import Context
     from rclpy.executors import SingleThreadedExecutor
@@ -128,8 +138,12 @@ def soak(work: Path, hours: float, split_size_bytes: int) -> float:
                        channel_names=["primary_front_left", "primary_rear_left", "secondary_left",
                                       "primary_front_right", "primary_rear_right", "secondary_right"],
                        speed_m_s=22.2)
-    force.data_n = (60e3 + np.cumsum(rng.normal(0, 50.0, (1000, 6)), axis=0)).ravel().tolist()
+    noise = 60e3 + rng.normal(0, 5e3, 6000 * 64)          # random: zstd cannot shrink it away
     n_hot = 50
+    stress = StressBlock(run_id="soak", source_name="/dynamics_node", source_run_id="soak", sample_period_s=1e-4,
+                         n_samples=1000, element_ids=list(range(1, n_hot + 1)), points=["centroid"] * n_hot,
+                         labels=[f"hotspot {i}" for i in range(n_hot)], measure="signed_von_mises")
+    stress_noise = rng.normal(0, 40e6, n_hot * 1000 * 8)
     state = FatigueState(element_ids=list(range(1, n_hot + 1)), points=["centroid"] * n_hot,
                          labels=[f"hotspot {i} weld toe" for i in range(n_hot)], sn_curve="Shigley estimate",
                          mean_stress_model="goodman", critical_damage=1.0)
@@ -140,7 +154,8 @@ def soak(work: Path, hours: float, split_size_bytes: int) -> float:
         KeyValue(key=f"key_{i}", value=str(i)) for i in range(15)])])
     recorder = RecorderNode(context=context, parameter_overrides=[
         Parameter("output_dir", value=str(work)), Parameter("bag_name", value=f"soak_{split_size_bytes}"),
-        Parameter("topics", value=["/bogie/forces", "/bogie/fatigue_state", "/diagnostics"]),
+        Parameter("topics", value=["/bogie/forces", "/bogie/fatigue_state", "/diagnostics"]
+                  + (["/bogie/stress"] if with_stress else [])),
         Parameter("split_size_bytes", value=split_size_bytes),
         Parameter("max_total_bytes", value=4 * split_size_bytes if split_size_bytes else 0),
         Parameter("discovery_period_s", value=0.1)])
@@ -148,28 +163,39 @@ def soak(work: Path, hours: float, split_size_bytes: int) -> float:
     pubs = {"/bogie/forces": peer.create_publisher(ForceBlock, "/bogie/forces", BLOCK_QOS),
             "/bogie/fatigue_state": peer.create_publisher(FatigueState, "/bogie/fatigue_state", STATE_QOS),
             "/diagnostics": peer.create_publisher(DiagnosticArray, "/diagnostics", 10)}
+    if with_stress:
+        pubs["/bogie/stress"] = peer.create_publisher(StressBlock, "/bogie/stress", BLOCK_QOS)
     executor = SingleThreadedExecutor(context=context)
     executor.add_node(recorder)
     executor.add_node(peer)
     assert spin_until(executor, lambda: all(p.get_subscription_count() for p in pubs.values()), 30.0)
+    block_topics = ["/bogie/forces"] + (["/bogie/stress"] if with_stress else [])
     blocks = int(hours * 36000)
+    every = max(1, blocks // 20)    # 20 samples of the resident memory
     samples, written = [], 0
     try:
         for k in range(blocks):
             force.sequence = k
+            start = (k * 6007) % (len(noise) - 6000)
+            force.data_n = array.array("d", noise[start:start + 6000].tobytes())
             pubs["/bogie/forces"].publish(force)
+            if with_stress:
+                stress.source_sequence = stress.sequence = k
+                start = (k * 50021) % (len(stress_noise) - 50000)
+                stress.data_pa = array.array("d", stress_noise[start:start + 50000].tobytes())
+                pubs["/bogie/stress"].publish(stress)
             if k % 5 == 0:
                 state.blocks_accepted = k
                 pubs["/bogie/fatigue_state"].publish(state)
             if k % 2 == 0:
                 pubs["/diagnostics"].publish(diag)
             # Keep up: spin until the recorder has written what was sent (no queue overflow).
-            while recorder.messages_recorded("/bogie/forces") < k + 1 - 50:
+            while min(recorder.messages_recorded(t) for t in block_topics) < k + 1 - 50:
                 executor.spin_once(timeout_sec=0.01)
             executor.spin_once(timeout_sec=0)
-            if k % 3600 == 0:
+            if k % every == 0:
                 samples.append((k / 36000, rss_mib()))
-        spin_until(executor, lambda: recorder.messages_recorded("/bogie/forces") >= blocks, 60.0)
+        spin_until(executor, lambda: min(recorder.messages_recorded(t) for t in block_topics) >= blocks, 60.0)
         samples.append((blocks / 36000, rss_mib()))
         written = recorder.writer.status.bytes_written
     finally:
@@ -180,7 +206,8 @@ def soak(work: Path, hours: float, split_size_bytes: int) -> float:
     h, mib = np.array(samples).T
     half = h >= h[-1] / 2
     slope = float(np.polyfit(h[half], mib[half], 1)[0])
-    label = f"split {split_size_bytes >> 20} MiB" if split_size_bytes else "no split"
+    label = (("stress too, " if with_stress else "")
+             + (f"split {split_size_bytes >> 20} MiB" if split_size_bytes else "no split"))
     print(f"{label:14s} RSS {mib[0]:.0f} -> {mib[-1]:.0f} MiB over {h[-1]:.2f} h simulated; slope over the second "
           f"half {slope:+.1f} MiB/h ({slope * 24:+.0f} MiB/day); {written / 1e9:.2f} GB written")
     return slope
@@ -191,9 +218,11 @@ def main(argv=None) -> int:
     parser.add_argument("--quick", action="store_true", help="20 s simulated, a 15 min soak")
     parser.add_argument("--sim-s", type=float, default=None, help="simulated seconds of the volume runs")
     parser.add_argument("--soak-h", type=float, default=None, help="simulated hours of the memory soak")
+    parser.add_argument("--before-h", type=float, default=None, help="simulated hours of the soak with stress")
     args = parser.parse_args(argv)
     sim_s = args.sim_s or (20.0 if args.quick else 60.0)
     hours = args.soak_h or (0.25 if args.quick else 1.0)
+    before_h = args.before_h or (0.05 if args.quick else 0.2)
     print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
     work = Path(tempfile.mkdtemp(prefix="bench_recording_"))
     try:
@@ -201,6 +230,11 @@ def main(argv=None) -> int:
         print(f"== memory: recorder_node, {hours:g} h of live traffic as fast as possible")
         for split in (256 << 20, 0):
             soak(work / f"soak{split}", hours, split)
+            shutil.rmtree(work / f"soak{split}", ignore_errors=True)
+        print(f"== memory: the same with the traffic before issue 16 (stress blocks too), {before_h:g} h")
+        for split in (0, 256 << 20):
+            soak(work / f"soak_before{split}", before_h, split, with_stress=True)
+            shutil.rmtree(work / f"soak_before{split}", ignore_errors=True)
     finally:
         shutil.rmtree(work, ignore_errors=True)
     return 0
