@@ -1,60 +1,68 @@
-"""Benchmark: end-to-end latency and speed of the monitoring graph (issue 7, "Benchmark").
+"""Benchmark: end-to-end latency and speed of the monitoring graph, in one process and with
+every node in its own process (issues 7 and 17, "Benchmark").
 
-Workload: six suspension forces at 1 kHz in blocks of 100 samples (0.1 s of forces per
-block, 10 blocks/s) through stress (1,000 hotspots of the built-in frame model, signed von
-Mises) and fatigue (the default scenario's fatigue model). The forces are the project's own
-vehicle-track model (Table 8.2 vehicle, FRA class 4 random track, 80 km/h, left rail copied
-to the right as the dynamics node does), simulated at its native 10 kHz and decimated to
-1 kHz (scipy.signal.decimate, FIR anti-alias filter), written once to a CSV force log under
-build/bench/ and replayed. The 1,000 hotspots are the top 1,000 stress points of the
-built-in frame model by unit-load von Mises stress away from the seats
-(``builtin_hotspot_table(count=1000, min_spacing_m=0)``: no spacing rule; the cost depends
-on the number of points, not on which points they are).
+Workload: six suspension forces at 10 kHz (the simulator's own rate) in blocks of 100
+samples (10 ms of forces per block, 100 blocks/s) through stress (1,000 hotspots of the
+built-in frame model, signed von Mises) and fatigue (the default scenario's fatigue model).
+The forces are the project's own vehicle-track model (Table 8.2 vehicle, FRA class 4 random
+track, 80 km/h, left rail copied to the right as the dynamics node does), simulated once,
+written to a CSV force log under build/bench/ and replayed. The 1,000 hotspots are the top
+1,000 stress points of the built-in frame model by unit-load von Mises stress away from the
+seats (``builtin_hotspot_table(count=1000, min_spacing_m=0)``: no spacing rule; the cost
+depends on the number of points, not on which points they are). The kernels use every core
+they are given (``threads`` 0), and the graph as many cores as the configuration row says
+(CPU affinity of the benchmark and its processes).
 
-Latency = wall-clock time from the moment a force block is handed to ``publish`` to the
-moment the first FatigueState whose ``last_sequence`` covers it arrives at an observer node
-subscribed to /bogie/fatigue_state. Stress sequence numbers equal force sequence numbers
+Latency = wall-clock time from the moment a force block is published to the moment the first
+FatigueState whose ``last_sequence`` covers it arrives at an observer node subscribed to
+/bogie/fatigue_state. In one process the replay node's publisher is wrapped to time-stamp
+each block (and the time to the fatigue monitor having accepted it is reported too); across
+processes the observer, in the benchmark's own process, also subscribes to /bogie/forces and
+takes a block's arrival as its publication (which leaves out the hand-over of the block to
+the observer, well below 1 ms). Stress sequence numbers equal force sequence numbers
 because nothing is rejected or lost (checked: every run must end with a state covering the
 last block, no gaps, no rejections, and every block after the warm-up accepted; should the
 stress node miss a block, its numbering would lag and the latency would come out larger,
-never smaller). The fatigue node publishes its state on a timer
-(``publish_rate_hz``), so the figure includes up to one timer period of waiting; the
-benchmark sets ``publish_rate_hz`` (``--state-rate-hz``, default 200 Hz: at most 5 ms,
-on average 2.5 ms of waiting, at about 1 ms of work per 1,000-hotspot state: build,
-serialize, deserialize, see the work table) and also reports, in-process, the time to the
-fatigue monitor having accepted the block (no timer in it). The first ``WARMUP_S`` of each run (numba cache load, DDS
-discovery) are not counted.
+never smaller). The fatigue node publishes its state right after an accepted block, at most
+``publish_rate_hz`` times a second (``--state-rate-hz``, default 100: live, every block of
+10 ms gets its own state; as fast as possible, a state costs the fatigue node about as much
+as a block, so the rate bounds that work). The first
+``WARMUP_S`` of each live run (numba cache load, DDS discovery) are not counted.
 
 Configurations
-* one process: ``bogie_bringup.graph.Graph`` (replay_node -> stress_node -> fatigue_node,
-  no recorder) with the MultiThreadedExecutor and with the SingleThreadedExecutor; the
-  replay node's publisher is wrapped to time-stamp each block, the observer node runs on
-  the graph's executor;
-* across processes: ``stress_node`` and ``fatigue_node`` each in its own process from its
-  console entry point with ``--ros-args --params-file``; the source is a probe node in the
-  benchmark's process that publishes the same blocks (paced like replay_node, rate 1.0)
-  and observes the fatigue state;
-* as fast as possible: the same, with the replay node at ``rate: 0`` (the graph's flow
-  gate bounds the queues) and, across processes, the probe publishing while fewer than
-  ``MAX_IN_FLIGHT`` blocks are not yet in a received fatigue state. Speed-up = force time
+* one process: ``bogie_bringup.graph.Graph`` (replay_node -> stress_node -> fatigue_node, no
+  recorder) with the SingleThreadedExecutor (``--multi`` adds rclpy's MultiThreadedExecutor);
+* across processes: ``bogie_bringup.process_graph.ProcessGraph`` (``bogie run --processes``):
+  replay, stress and fatigue (and the dashboard in the as-fast-as-possible runs) each in its
+  own process;
+* live: the replay node at ``rate: 1`` (paced like the train); as fast as possible: ``rate: 0``
+  behind the graph's flow gate (in one process or across processes). Speed-up = force time
   replayed / wall time from the first publication to the arrival of the state covering the
-  last block.
+  last block; the real-time margin of the 10 kHz live graph. As fast as possible on 1 core and
+  on 2 cores: the scaling.
+* the dashboard (``dashboard_node``) is part of the as-fast-as-possible runs and a thread of
+  the benchmark's process asks it for ``/state.json`` every 50 ms: its response times are
+  printed (target p95 <= 100 ms).
 
-Every run has its own ROS domain id. The machine is shared (2 cores, other engineers'
+Every run has its own ROS domain id. A configuration that fails (stalls, misses blocks) is
+a row saying so, and the benchmark goes on. The machine is shared (2 cores, other engineers'
 jobs): figures are noisy; the load average is printed.
 
-    python bench/bench_graph.py            # 60 s live per configuration, 120 s of forces AFAP (~8 min)
-    python bench/bench_graph.py --quick    # 15 s live, 60 s of forces AFAP (~2 min)
+    python bench/bench_graph.py            # 30 s live per configuration, 60 s of forces AFAP
+    python bench/bench_graph.py --quick    # 10 s live, 20 s of forces AFAP
+    python bench/bench_graph.py --quick --sample-rate-hz 1000   # the former workload: 1 kHz, 100 per block
 """
 from __future__ import annotations
 
 import argparse
 import os
 import platform
-import subprocess
+import threading
+import urllib.request
 import sys
 import tempfile
 import time
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
 
@@ -63,14 +71,15 @@ import yaml
 
 REPO = Path(__file__).resolve().parents[1]
 CACHE_DIR = REPO / "build" / "bench"
-SAMPLE_RATE_HZ = 1000.0
+SIMULATED_RATE_HZ = 10000.0   # the simulator's own rate (dt = 1e-4 s)
+SAMPLE_RATE_HZ = SIMULATED_RATE_HZ   # of the replayed forces (--sample-rate-hz)
 BLOCK_SIZE = 100
 HOTSPOTS = 1000
-SIMULATED_S = 60.0          # force history simulated once; longer logs repeat it
+SIMULATED_S = 20.0          # force history simulated once; longer logs repeat it
 WARMUP_S = 2.0              # blocks of the first WARMUP_S of a live run are not counted
 WARMUP_BLOCKS = int(WARMUP_S * SAMPLE_RATE_HZ / BLOCK_SIZE)
-MAX_IN_FLIGHT = 16          # cross-process AFAP: blocks published and not yet in a state
-TARGET_P50_S, TARGET_P99_S, TARGET_SPEEDUP = 10e-3, 50e-3, 10.0
+TARGET_P50_S, TARGET_P99_S, TARGET_SPEEDUP, TARGET_DASHBOARD_P95_S = 10e-3, 50e-3, 3.0, 0.1
+DASHBOARD_PERIOD_S = 0.05   # /state.json asked this often during the as-fast-as-possible runs
 CHANNELS = ("primary_front_left", "primary_rear_left", "secondary_left",
             "primary_front_right", "primary_rear_right", "secondary_right")
 _domain = 150 + os.getpid() % 40
@@ -84,37 +93,41 @@ def next_domain_id() -> int:
 
 
 # ------------------------------------------------------------------------------- inputs
-def simulated_forces_1khz() -> np.ndarray:
-    """(n, 6) leading-bogie spring forces [N] at 1 kHz: bogie_dynamics at 10 kHz, decimated."""
+def simulated_forces() -> np.ndarray:
+    """(n, 6) leading-bogie spring forces [N] at 10 kHz from bogie_dynamics."""
     import bogie_dynamics as bd
-    from scipy import signal
 
     r = bd.simulate(None, duration=SIMULATED_S + 1e-9, speed=80 / 3.6,
                     irregularities=[{"type": "random", "spectrum": "fra4", "seed": 4}])
     p, q = np.asarray(r.primary_force), np.asarray(r.secondary_force)
     left = np.column_stack([p[:, 0], p[:, 1], q[:, 0]])
-    left = signal.decimate(left, 10, ftype="fir", axis=0, zero_phase=True)
     return np.hstack([left, left])
 
 
 def force_log(duration_s: float) -> Path:
-    """CSV force log of ``duration_s`` at 1 kHz (cached): the simulated history, repeated."""
-    path = CACHE_DIR / f"forces_1khz_{duration_s:g}s.csv"
+    """CSV force log of ``duration_s`` at SAMPLE_RATE_HZ (cached): the simulated 10 kHz history,
+    decimated (FIR anti-alias filter) for a lower rate, repeated."""
+    path = CACHE_DIR / f"forces_{SAMPLE_RATE_HZ:g}hz_{duration_s:g}s.csv"
     if path.is_file():
         return path
     CACHE_DIR.mkdir(parents=True, exist_ok=True)
-    base_path = CACHE_DIR / f"forces_1khz_base_{SIMULATED_S:g}s.npy"
+    base_path = CACHE_DIR / f"forces_10khz_base_{SIMULATED_S:g}s.npy"
     if not base_path.is_file():
         print(f"simulating {SIMULATED_S:g} s of forces (once, cached in {CACHE_DIR}) ...", flush=True)
-        np.save(base_path, simulated_forces_1khz())
+        np.save(base_path, simulated_forces())
     base = np.load(base_path)
+    if SAMPLE_RATE_HZ != SIMULATED_RATE_HZ:
+        from scipy import signal
+
+        base = signal.decimate(base, int(round(SIMULATED_RATE_HZ / SAMPLE_RATE_HZ)), ftype="fir", axis=0,
+                               zero_phase=True)
     n = int(round(duration_s * SAMPLE_RATE_HZ))
     forces = np.tile(base, (n // len(base) + 1, 1))[:n]
     time_s = np.arange(n) / SAMPLE_RATE_HZ
     partial = path.with_suffix(".partial.csv")
     header = "time [s]," + ",".join(f"{c} [N]" for c in CHANNELS)
     np.savetxt(partial, np.column_stack([time_s, forces]), delimiter=",", header=header, comments="",
-               fmt=["%.3f"] + ["%.3f"] * 6)
+               fmt=["%.5f"] + ["%.3f"] * 6)
     partial.rename(path)
     return path
 
@@ -126,8 +139,9 @@ def hotspot_table() -> Path:
 
 
 def write_params(directory: Path, log: Path, table: Path, rate: float, state_rate_hz: float,
-                 measure: str) -> Path:
-    """A ROS 2 parameter file: replay, stress and the default scenario's fatigue model."""
+                 measure: str, dashboard: bool) -> Path:
+    """A ROS 2 parameter file: replay, stress, the default scenario's fatigue model and, with
+    ``dashboard``, the dashboard on a free port."""
     from bogie_bringup.params_file import read_sections
 
     fatigue = dict(read_sections(REPO / "ros_ws/src/bogie_bringup/config/default.yaml")["fatigue_node"])
@@ -138,6 +152,8 @@ def write_params(directory: Path, log: Path, table: Path, rate: float, state_rat
         "stress_node": {"ros__parameters": {"table_path": str(table), "measure": measure}},
         "fatigue_node": {"ros__parameters": fatigue},
     }
+    if dashboard:
+        params["dashboard_node"] = {"ros__parameters": {"port": 0}}
     path = directory / f"graph_rate{rate:g}.yaml"
     path.write_text(yaml.safe_dump(params, sort_keys=False))
     return path
@@ -200,11 +216,12 @@ class Timeline:
         return self.states[-1][2]
 
 
-def observer_node(context, timeline: Timeline):
-    """A node that records every FatigueState's arrival time."""
-    from bogie_common.qos import STATE_QOS
-    from bogie_fatigue.fatigue_node import STATE_TOPIC
-    from bogie_msgs.msg import FatigueState
+def observer_node(context, timeline: Timeline, forces: bool = False):
+    """A node that records every FatigueState's arrival time (and, with ``forces``, every
+    force block's arrival as its publication: the graph across processes)."""
+    from bogie_common import topics
+    from bogie_common.qos import BLOCK_QOS, STATE_QOS
+    from bogie_msgs.msg import FatigueState, ForceBlock
     from rclpy.node import Node
 
     node = Node("bench_state_observer", context=context)
@@ -213,7 +230,12 @@ def observer_node(context, timeline: Timeline):
         timeline.states.append((time.monotonic(), msg.blocks_accepted, msg.last_sequence,
                                 msg.sequence_gaps, msg.blocks_rejected))
 
-    node.create_subscription(FatigueState, STATE_TOPIC, on_state, STATE_QOS)
+    def on_forces(msg):
+        timeline.published.setdefault(msg.sequence, time.monotonic())
+
+    node.create_subscription(FatigueState, topics.FATIGUE_STATE, on_state, STATE_QOS)
+    if forces:
+        node.create_subscription(ForceBlock, topics.FORCES, on_forces, BLOCK_QOS)
     return node
 
 
@@ -244,13 +266,79 @@ def n_blocks_of(duration_s: float) -> int:
     return int(np.ceil(duration_s * SAMPLE_RATE_HZ / BLOCK_SIZE))
 
 
+class DashboardPoller:
+    """A thread asking the dashboard for ``/state.json`` every DASHBOARD_PERIOD_S; response times."""
+
+    def __init__(self, url: str):
+        self.url = url.rstrip("/") + "/state.json"
+        self.times: list[float] = []
+        self.errors = 0
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._poll, daemon=True)
+        self._thread.start()
+
+    def _poll(self) -> None:
+        while not self._stop.wait(DASHBOARD_PERIOD_S):
+            start = time.monotonic()
+            try:
+                with urllib.request.urlopen(self.url, timeout=10.0) as response:
+                    response.read()
+            except OSError:
+                self.errors += 1
+                continue
+            self.times.append(time.monotonic() - start)
+
+    def stop(self) -> "DashboardPoller":
+        self._stop.set()
+        self._thread.join()
+        return self
+
+
+class Cores:
+    """CPU affinity of this process (and so of the processes it starts) for a ``with`` block."""
+
+    def __init__(self, n: int | None):
+        self.n = n
+
+    def __enter__(self):
+        self.saved = os.sched_getaffinity(0)
+        if self.n is not None:
+            os.sched_setaffinity(0, set(sorted(self.saved)[:self.n]))
+        return self
+
+    def __exit__(self, *exc):
+        os.sched_setaffinity(0, self.saved)
+
+
+@dataclass
+class Run:
+    """What one configuration's run measured: its timeline and the dashboard's response times."""
+
+    timeline: Timeline
+    dashboard: DashboardPoller | None = None
+
+
+def run_to_end(graph, timeout_s: float, dashboard_url: str | None, what: str) -> DashboardPoller | None:
+    """Run ``graph`` (a Graph or a ProcessGraph) until drained, the dashboard (if any) asked
+    all along; its poller. RuntimeError if not finished within ``timeout_s``."""
+    poller = DashboardPoller(dashboard_url) if dashboard_url else None
+    try:
+        if not graph.run(timeout_s=timeout_s, settle_s=0.3):
+            raise RuntimeError(f"{what}: not finished within {timeout_s} s")
+    finally:
+        if poller is not None:
+            poller.stop()
+    return poller
+
+
 # ------------------------------------------------------------------------- one process
-def run_in_process(params: Path, executor: str, duration_s: float, timeout_s: float) -> Timeline:
-    """Graph(params, executor) to the end (drained); returns the timeline."""
+def run_in_process(params: Path, executor: str, duration_s: float, timeout_s: float, cores: int | None = None,
+                   dashboard: bool = False) -> Run:
+    """Graph(params, executor) to the end (drained) on ``cores`` cores; the timeline."""
     from bogie_bringup.graph import Graph
 
     timeline = Timeline()
-    with Graph(params, domain_id=next_domain_id(), executor=executor) as graph:
+    with Cores(cores), Graph(params, domain_id=next_domain_id(), executor=executor) as graph:
         observer = observer_node(graph.context, timeline)
         graph.executor.add_node(observer)
         time_publisher(graph.source.pub, timeline)
@@ -258,96 +346,31 @@ def run_in_process(params: Path, executor: str, duration_s: float, timeout_s: fl
         # The replay's clock started when it was built; the other nodes took a while to build
         # after it. Restart it so that blocks go out at 1x from now, not in a catch-up burst.
         graph.source.t_wall0 = time.monotonic()
-        if not graph.run(timeout_s=timeout_s, settle_s=0.3):
-            raise RuntimeError(f"in-process {executor}: not finished within {timeout_s} s")
+        poller = run_to_end(graph, timeout_s, graph.nodes["dashboard_node"].url if dashboard else None,
+                            f"in-process {executor}")
     observer.destroy_node()  # after the executor is shut down: no callback in flight
     timeline.check_complete(n_blocks_of(duration_s), WARMUP_BLOCKS)
-    return timeline
+    return Run(timeline, poller)
 
 
 # --------------------------------------------------------------------- across processes
-def run_across_processes(params: Path, log: Path, rate: float, duration_s: float,
-                         timeout_s: float, log_dir: Path) -> Timeline:
-    """stress_node and fatigue_node as processes; a probe publishes the log and observes states."""
-    import rclpy
-    from bogie_dynamics.force_log import read_blocks
-    from bogie_common.qos import BLOCK_QOS
-    from bogie_common.stream_integrity import BlockId
-    from bogie_dynamics.ros_blocks import to_msg
-    from bogie_msgs.msg import ForceBlock
-    from rclpy.context import Context
-    from rclpy.executors import SingleThreadedExecutor
+def run_across_processes(params: Path, duration_s: float, timeout_s: float, log_dir: Path,
+                         cores: int | None = None, dashboard: bool = False) -> Run:
+    """ProcessGraph(params) (``bogie run --processes``) to the end on ``cores`` cores; the
+    observer in this process takes the force blocks' arrival as their publication."""
+    from bogie_bringup.process_graph import ProcessGraph
 
-    domain = next_domain_id()
-    env = dict(os.environ, ROS_DOMAIN_ID=str(domain))
-    procs, logs = [], []
-    for name in ("stress_node", "fatigue_node"):
-        logs.append(open(log_dir / f"{name}_rate{rate:g}.log", "w"))
-        procs.append(subprocess.Popen([name, "--ros-args", "--params-file", str(params)], env=env,
-                                      stdout=logs[-1], stderr=subprocess.STDOUT))
-    context = Context()
-    rclpy.init(context=context, domain_id=domain)
     timeline = Timeline()
-    try:
-        executor = SingleThreadedExecutor(context=context)
-        observer = observer_node(context, timeline)
-        probe = rclpy.create_node("bench_force_probe", context=context)
-        pub = probe.create_publisher(ForceBlock, "/bogie/forces", BLOCK_QOS)
-        time_publisher(pub, timeline)
-        executor.add_node(observer)
-        executor.add_node(probe)
-        deadline = time.monotonic() + 60.0
-        # Ready when the stress node subscribes, the stress topic has both ends, and states arrive.
-        while not (pub.get_subscription_count() >= 1 and probe.count_publishers("/bogie/stress") >= 1
-                   and probe.count_subscribers("/bogie/stress") >= 1 and timeline.states):
-            if time.monotonic() > deadline or any(p.poll() is not None for p in procs):
-                raise RuntimeError(f"nodes did not come up (logs in {log_dir})")
-            executor.spin_once(timeout_sec=0.05)
-        settle = time.monotonic() + 2.0  # let the stress -> fatigue hop finish matching too
-        while time.monotonic() < settle:
-            executor.spin_once(timeout_sec=0.05)
-        blocks = [to_msg(block, BlockId("/bench", "bench-run", seq), "leading_bogie")
-                  for seq, block in enumerate(read_blocks(log, BLOCK_SIZE))]
-        start = time.monotonic()
-        deadline = start + timeout_s
-        sequence = 0
-        while time.monotonic() < deadline:
-            now = time.monotonic()
-            if sequence < len(blocks):
-                if rate > 0:
-                    due = start + sequence * BLOCK_SIZE / SAMPLE_RATE_HZ / rate
-                    if now >= due:
-                        pub.publish(blocks[sequence])
-                        sequence += 1
-                        continue
-                    executor.spin_once(timeout_sec=max(0.0, min(due - now, 0.01)))
-                    continue
-                if sequence - (timeline.last_covered() + 1) < MAX_IN_FLIGHT:
-                    pub.publish(blocks[sequence])
-                    sequence += 1
-                    continue
-            elif timeline.last_covered() >= len(blocks) - 1:
-                break
-            executor.spin_once(timeout_sec=0.01)
-        else:
-            raise RuntimeError(f"across processes: not finished within {timeout_s} s; published {sequence}, "
-                               f"last state {timeline.states[-1] if timeline.states else None}")
-        executor.shutdown()
-        probe.destroy_node()
+    with Cores(cores), ProcessGraph(params, domain_id=next_domain_id(), log_dir=log_dir) as graph:
+        observer = observer_node(graph.context, timeline, forces=True)
+        graph.executor.add_node(observer)
+        graph.start()
+        poller = run_to_end(graph, timeout_s, graph.dashboard_url() if dashboard else None,
+                            f"across processes (logs in {log_dir})")
+        graph.executor.remove_node(observer)
         observer.destroy_node()
-    finally:
-        rclpy.try_shutdown(context=context)
-        for p in procs:
-            p.terminate()
-        for p in procs:
-            try:
-                p.wait(timeout=10)
-            except subprocess.TimeoutExpired:
-                p.kill()
-        for out in logs:
-            out.close()
     timeline.check_complete(n_blocks_of(duration_s), WARMUP_BLOCKS)
-    return timeline
+    return Run(timeline, poller)
 
 
 # --------------------------------------------------------------------------- stage costs
@@ -425,13 +448,24 @@ def ms(x: float) -> str:
     return f"{x * 1e3:8.2f}"
 
 
-def latency_row(label: str, timeline: Timeline, duration_s: float) -> str:
-    state, accept = timeline.latencies(WARMUP_BLOCKS)
+def latency_row(label: str, run: Run, duration_s: float) -> str:
+    state, accept = run.timeline.latencies(WARMUP_BLOCKS)
     ok = np.percentile(state, 50) <= TARGET_P50_S and np.percentile(state, 99) <= TARGET_P99_S
     acc = (f"{ms(np.percentile(accept, 50))} {ms(np.percentile(accept, 99))}" if len(accept)
            else f"{'-':>8} {'-':>8}")
     return (f"{label:<34} {len(state):6d} {ms(np.percentile(state, 50))} {ms(np.percentile(state, 99))} "
             f"{ms(state.max())} {acc}   {'yes' if ok else 'NO'}")
+
+
+def speed_row(label: str, cores: int, run: Run, afap_s: float) -> tuple[str, float]:
+    wall = run.timeline.span_s()
+    speedup = afap_s / wall
+    d = np.array(run.dashboard.times) if run.dashboard is not None else np.zeros(0)
+    dash = (f"{ms(np.percentile(d, 50))} {ms(np.percentile(d, 95))} {ms(d.max())} {d.size:5d}"
+            if d.size else f"{'-':>8} {'-':>8} {'-':>8} {0:5d}")
+    ok = speedup >= TARGET_SPEEDUP and d.size and np.percentile(d, 95) <= TARGET_DASHBOARD_P95_S
+    return (f"{label:<34} {cores:5d} {wall:9.2f} {speedup:12.2f} {n_blocks_of(afap_s) / wall:9.1f} {dash}   "
+            f"{'yes' if ok else 'NO'}"), speedup
 
 
 def survived(measure: Callable):
@@ -451,61 +485,76 @@ def failed_row(label: str, reason: str) -> str:
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--quick", action="store_true", help="15 s live runs, 60 s of forces as fast as possible")
+    parser.add_argument("--quick", action="store_true", help="10 s live runs, 20 s of forces as fast as possible")
     parser.add_argument("--live-s", type=float, help="force time of each live run [s]")
     parser.add_argument("--afap-s", type=float, help="force time of each as-fast-as-possible run [s]")
-    parser.add_argument("--state-rate-hz", type=float, default=200.0,
-                        help="fatigue_node publish_rate_hz (the state's timer; default 200)")
+    parser.add_argument("--state-rate-hz", type=float, default=100.0,
+                        help="fatigue_node publish_rate_hz (at most this many states a second; default 100: every "
+                             "live block of 10 ms gets its own state)")
     parser.add_argument("--measure", default="signed_von_mises",
                         help="stress_node measure (default: the default scenario's signed_von_mises)")
     parser.add_argument("--skip-processes", action="store_true", help="only the in-process runs")
+    parser.add_argument("--multi", action="store_true", help="also rclpy's MultiThreadedExecutor in one process")
+    parser.add_argument("--sample-rate-hz", type=float, default=SIMULATED_RATE_HZ,
+                        help="rate of the replayed forces (default 10000; 1000: the former benchmark's, decimated)")
     args = parser.parse_args(argv)
-    live_s = args.live_s or (15.0 if args.quick else 60.0)
-    afap_s = args.afap_s or (60.0 if args.quick else 120.0)
+    global SAMPLE_RATE_HZ, WARMUP_BLOCKS
+    SAMPLE_RATE_HZ = args.sample_rate_hz
+    WARMUP_BLOCKS = int(WARMUP_S * SAMPLE_RATE_HZ / BLOCK_SIZE)
+    live_s = args.live_s or (10.0 if args.quick else 30.0)
+    afap_s = args.afap_s or (20.0 if args.quick else 60.0)
+    cores = len(os.sched_getaffinity(0))
 
     table = hotspot_table()
     live_log, afap_log = force_log(live_s), force_log(afap_s)
     work = Path(tempfile.mkdtemp(prefix="bench_graph_"))
-    live_params = write_params(work, live_log, table, 1.0, args.state_rate_hz, args.measure)
-    afap_params = write_params(work, afap_log, table, 0.0, args.state_rate_hz, args.measure)
+    live_params = write_params(work, live_log, table, 1.0, args.state_rate_hz, args.measure, dashboard=False)
+    afap_params = write_params(work, afap_log, table, 0.0, args.state_rate_hz, args.measure, dashboard=True)
+    load_before = os.getloadavg()
 
     print("stage costs ...", flush=True)
     costs = stage_costs(live_params, live_log)
-    lat_rows, speed_rows = [], []
+    executors = ("single", "multi") if args.multi else ("single",)
     live_runs = [(f"one process, {executor}-threaded",
                   lambda executor=executor: run_in_process(live_params, executor, live_s, live_s * 3 + 60))
-                 for executor in ("multi", "single")]
-    afap_runs = [(f"one process, {executor}-threaded",
-                  lambda executor=executor: run_in_process(afap_params, executor, afap_s, afap_s + 120))
-                 for executor in ("multi", "single")]
+                 for executor in executors]
+    afap_runs = [(f"one process, {executor}-threaded", n,
+                  lambda executor=executor, n=n: run_in_process(afap_params, executor, afap_s, afap_s * 10 + 120,
+                                                                cores=n, dashboard=True))
+                 for executor in executors for n in sorted({1, cores})]
     if not args.skip_processes:
-        live_runs.append(("across processes (3 processes)",
-                          lambda: run_across_processes(live_params, live_log, 1.0, live_s, live_s * 3 + 60, work)))
-        afap_runs.append(("across processes (3 processes)",
-                          lambda: run_across_processes(afap_params, afap_log, 0.0, afap_s, afap_s + 120, work)))
+        live_runs.append(("across processes (bogie run --processes)",
+                          lambda: run_across_processes(live_params, live_s, live_s * 3 + 60, work / "live")))
+        afap_runs += [("across processes (bogie run --processes)", n,
+                       lambda n=n: run_across_processes(afap_params, afap_s, afap_s * 10 + 120, work / f"afap{n}",
+                                                        cores=n, dashboard=True))
+                      for n in sorted({1, cores})]
+    lat_rows, speed_rows, speedups = [], [], {}
     for label, run in live_runs:
         print(f"live, {label} ...", flush=True)
         row, failure = survived(lambda: latency_row(label, run(), live_s))
         lat_rows.append(row or failed_row(label, failure))
-    for label, run in afap_runs:
-        print(f"as fast as possible, {label} ...", flush=True)
-        wall, failure = survived(lambda: run().span_s())
-        speed_rows.append((label, wall if failure is None else failure))
+    for label, n, run in afap_runs:
+        print(f"as fast as possible, {label}, {n} core(s) ...", flush=True)
+        result, failure = survived(lambda: speed_row(label, n, run(), afap_s))
+        speed_rows.append(result[0] if result else failed_row(f"{label} ({n} cores)", failure))
+        if result:
+            speedups[label, n] = result[1]
 
     print()
     print(f"bench_graph: replay -> stress ({HOTSPOTS} hotspots, {args.measure}) -> fatigue; forces at "
           f"{SAMPLE_RATE_HZ:g} Hz in blocks of {BLOCK_SIZE} ({BLOCK_SIZE / SAMPLE_RATE_HZ:g} s per block)")
-    print(f"machine: {machine()}")
+    print(f"machine: {machine()}; load average at the start {load_before[0]:.2f} {load_before[1]:.2f} "
+          f"{load_before[2]:.2f}")
     print(f"parameter files and node logs: {work}")
-    print(f"fatigue_node publish_rate_hz = {args.state_rate_hz:g} (state timer: adds up to "
-          f"{1e3 / args.state_rate_hz:.1f} ms of waiting); no recorder; first {WARMUP_S:g} s of each live run "
-          f"not counted; live runs {live_s:g} s of forces paced at 1x")
+    print(f"fatigue_node publish_rate_hz = {args.state_rate_hz:g}; no recorder; first {WARMUP_S:g} s of each live "
+          f"run not counted; live runs {live_s:g} s of forces paced at 1x")
     print()
-    print("Work per block of 100 samples x 1,000 hotspots, called directly (no DDS) [ms]")
+    print(f"Work per block of {BLOCK_SIZE} samples x {HOTSPOTS:,} hotspots, called directly (no DDS) [ms]")
     for label, cost in costs:
         print(f"  {label:<44} {ms(cost)}")
     print()
-    print(f"Latency: force block published -> first FatigueState including it [ms]   (targets: p50 <= "
+    print(f"Latency, live: force block published -> first FatigueState including it [ms]   (targets: p50 <= "
           f"{TARGET_P50_S * 1e3:g}, p99 <= {TARGET_P99_S * 1e3:g})")
     print(f"{'configuration':<34} {'blocks':>6} {'p50':>8} {'p99':>8} {'max':>8} {'acc p50':>8} {'acc p99':>8}   "
           f"target met")
@@ -513,16 +562,16 @@ def main(argv=None) -> int:
         print(row)
     print("  (acc = to the fatigue monitor having accepted the block, in-process only: no state timer in it)")
     print()
-    print(f"Sustained speed, as fast as possible: {afap_s:g} s of forces ({n_blocks_of(afap_s)} blocks)   "
-          f"(target >= {TARGET_SPEEDUP:g}x real time)")
-    print(f"{'configuration':<34} {'wall [s]':>9} {'x real time':>12} {'blocks/s':>9}   target met")
-    for label, wall in speed_rows:
-        if isinstance(wall, str):
-            print(failed_row(label, wall))
-            continue
-        speedup = afap_s / wall
-        print(f"{label:<34} {wall:9.2f} {speedup:12.1f} {n_blocks_of(afap_s) / wall:9.1f}   "
-              f"{'yes' if speedup >= TARGET_SPEEDUP else 'NO'}")
+    print(f"Sustained speed, as fast as possible: {afap_s:g} s of forces ({n_blocks_of(afap_s)} blocks), with the "
+          f"dashboard asked for /state.json every {DASHBOARD_PERIOD_S * 1e3:g} ms   (targets: >= {TARGET_SPEEDUP:g}x "
+          f"real time, dashboard p95 <= {TARGET_DASHBOARD_P95_S * 1e3:g} ms)")
+    print(f"{'configuration':<34} {'cores':>5} {'wall [s]':>9} {'x real time':>12} {'blocks/s':>9} "
+          f"{'dash p50':>8} {'dash p95':>8} {'dash max':>8} {'asked':>5}   target met")
+    for row in speed_rows:
+        print(row)
+    for label in dict.fromkeys(label for label, _n in speedups):
+        if (label, 1) in speedups and (label, cores) in speedups and cores > 1:
+            print(f"scaling 1 -> {cores} cores, {label}: {speedups[label, cores] / speedups[label, 1]:.2f}x")
     return 0
 
 

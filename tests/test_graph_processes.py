@@ -110,3 +110,35 @@ def test_one_process_and_separate_processes_give_the_same_damage(ros_context, ro
         assert (one.blocks_accepted, one.sequence_gaps) == (published, 0), executor
         assert_same_damage(one, separate)
         assert one.distance_m == pytest.approx(separate.distance_m, rel=1e-12)
+
+
+@pytest.mark.slow
+def test_bogie_run_processes_finishes_like_one_process_with_the_same_damage(ros_domain_id, tmp_path, make_config,
+                                                                             assert_same_damage):
+    """``run_graph(processes=True)`` (bogie run --processes): source, stress, fatigue and
+    recorder each in its own process, as fast as possible behind the flow gate across
+    processes. It ends when every block has reached every node, as in one process: all 20
+    blocks accepted without a gap, every one of them in the bag, the fatigue node's
+    checkpoint written on the way out, and the damage of the one-process run."""
+    from bogie_bringup.recording import read_messages
+    from bogie_bringup.run_cli import run_graph
+    from bogie_fatigue import checkpoint
+
+    bags = tmp_path / "bags"
+    config = make_config(tmp_path / "afap.yaml", recorder={
+        "output_dir": str(bags), "bag_name": "separate", "topics": ["/bogie/forces", "/bogie/stress"], "pattern": ""})
+    saved = tmp_path / "fatigue.ckpt"
+    separate = run_graph(config, processes=True, domain_id=ros_domain_id, quiet=True, timeout_s=COLD_START_S,
+                         overrides={"fatigue_node": {"checkpoint.path": str(saved)}})
+    assert (separate.blocks_accepted, separate.blocks_rejected, separate.sequence_gaps) == (20, 0, 0)
+    assert np.max(separate.damage_with_residue) > 0
+    counts = {}
+    for record in read_messages(str(bags / "separate")):
+        counts[record.topic] = counts.get(record.topic, 0) + 1
+    assert counts == {"/bogie/forces": 20, "/bogie/stress": 20}
+    _arrays, meta = checkpoint.read(saved)
+    assert meta["counters"]["blocks_accepted"] == 20
+    one = run_graph(config, domain_id=_other_domain(ros_domain_id), quiet=True, timeout_s=COLD_START_S,
+                    overrides={"recorder_node": {"bag_name": "one"}})
+    assert_same_damage(one, separate)
+    assert one.distance_m == pytest.approx(separate.distance_m, rel=1e-12)

@@ -31,9 +31,11 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
 
-from bogie_common import topics
 from bogie_common.node_main import localhost_discovery_by_default
 from bogie_common.parameters import check_parameter_file, check_values, load_parameter_file, node_names
+
+from .graph_counters import (FORCE_TOPIC, MAX_BLOCKS_IN_FLIGHT, RECORDER_GRACE_S, RECORDER_QUIET_S,  # noqa: F401
+                             SOURCES, STRESS_TOPIC, blocks_in_flight, drained, node_counters, recorded_blocks)
 
 # Node name in the parameter file -> "module:Class".
 NODE_CLASSES = {
@@ -44,16 +46,6 @@ NODE_CLASSES = {
     "recorder_node": "bogie_bringup.recorder_node:RecorderNode",
     "dashboard_node": "bogie_bringup.dashboard_node:DashboardNode",
 }
-SOURCES = ("dynamics_node", "replay_node")
-FORCE_TOPIC = topics.absolute(topics.FORCES)   # the graph runs in the root namespace
-STRESS_TOPIC = topics.absolute(topics.STRESS)
-# Flow control of an as-fast-as-possible run: the source waits while any hop has this
-# many blocks under way, so nothing queues up without bound and no queue overflows.
-MAX_BLOCKS_IN_FLIGHT = 8
-# End of a finite run: how long the recorder may take to write what is queued for it, and
-# how long its block counts must stay unchanged to count as caught up [s].
-RECORDER_GRACE_S = 10.0
-RECORDER_QUIET_S = 0.3
 
 
 # "single" (default): one thread runs every callback. "multi": rclpy's MultiThreadedExecutor,
@@ -105,8 +97,48 @@ def node_names_in(config_path: Path, extra_nodes: tuple[str, ...] = (),
     return names
 
 
+class FiniteRun:
+    """``run()`` of a graph to the end of a finite run, on its ``counters()`` (graph_counters):
+    spin ``executor`` until the damage path is drained, then let a healthy recorder catch up."""
+
+    def _check(self) -> None:
+        """Raise if the graph cannot go on (a node process died); nothing in one process."""
+
+    def drained(self) -> bool:
+        """Source finished and every block it published has gone through the damage path."""
+        return drained(self.counters())
+
+    def _let_recorder_catch_up(self, settle_s: float) -> None:
+        """Spin until the recorder's block counts stop changing (or RECORDER_GRACE_S)."""
+        start = time.monotonic()
+        last, since = recorded_blocks(self.counters()), start
+        while time.monotonic() - start < max(settle_s, 0.0) or (
+                last >= 0 and time.monotonic() - since < RECORDER_QUIET_S
+                and time.monotonic() - start < RECORDER_GRACE_S):
+            self.executor.spin_once(timeout_sec=0.02)
+            now_count = recorded_blocks(self.counters())
+            if now_count != last:
+                last, since = now_count, time.monotonic()
+
+    def run(self, timeout_s: float | None = None, on_tick: Callable | None = None, settle_s: float = 0.2) -> bool:
+        """Spin until drained (True) or until ``timeout_s`` (False)."""
+        deadline = None if timeout_s is None else time.monotonic() + timeout_s
+        while self.context.ok():
+            self.executor.spin_once(timeout_sec=0.05)
+            self._check()
+            if on_tick is not None:
+                on_tick(self)
+            if self.drained():
+                # Let the last fatigue-state publication and recorder writes go out.
+                self._let_recorder_catch_up(settle_s)
+                return True
+            if deadline is not None and time.monotonic() > deadline:
+                return False
+        return False
+
+
 @dataclass
-class Graph:
+class Graph(FiniteRun):
     """The nodes of one configuration living in their own rclpy Context."""
 
     config_path: Path
@@ -150,56 +182,14 @@ class Graph:
     def source(self):
         return self.nodes[self.source_name]
 
+    def counters(self) -> dict[str, dict[str, int]]:
+        """Every node's counters (``graph_counters.node_counters``), read off the nodes."""
+        return {name: node_counters(name, node) for name, node in self.nodes.items()}
+
     def blocks_in_flight(self) -> int:
         """Largest number of blocks published on a hop of the damage path and not yet received
         at its end (source -> stress_node, stress_node -> fatigue_node)."""
-        published = self.source.blocks_published
-        stress = self.nodes.get("stress_node")
-        fatigue = self.nodes.get("fatigue_node")
-        lags = [0]
-        if stress is not None:
-            lags.append(published - stress.blocks_received)
-            if fatigue is not None:
-                lags.append(stress.blocks_published - fatigue.blocks_received)
-        return max(lags)
-
-    def drained(self) -> bool:
-        """Source finished and every block it published has gone through the damage path."""
-        return getattr(self.source, "finished", False) and self.blocks_in_flight() == 0
-
-    def _recorded_blocks(self) -> int:
-        recorder = self.nodes.get("recorder_node")
-        if recorder is None or not recorder.healthy:
-            return -1
-        return recorder.messages_recorded(FORCE_TOPIC) + recorder.messages_recorded(STRESS_TOPIC)
-
-    def _let_recorder_catch_up(self, settle_s: float) -> None:
-        """Spin until the recorder's block counts stop changing (or RECORDER_GRACE_S)."""
-        start = time.monotonic()
-        last, since = self._recorded_blocks(), start
-        while time.monotonic() - start < max(settle_s, 0.0) or (
-                last >= 0 and time.monotonic() - since < RECORDER_QUIET_S
-                and time.monotonic() - start < RECORDER_GRACE_S):
-            self.executor.spin_once(timeout_sec=0.02)
-            now_count = self._recorded_blocks()
-            if now_count != last:
-                last, since = now_count, time.monotonic()
-
-    def run(self, timeout_s: float | None = None, on_tick: Callable[["Graph"], None] | None = None,
-            settle_s: float = 0.2) -> bool:
-        """Spin until drained (True) or until ``timeout_s`` (False)."""
-        deadline = None if timeout_s is None else time.monotonic() + timeout_s
-        while self.context.ok():
-            self.executor.spin_once(timeout_sec=0.05)
-            if on_tick is not None:
-                on_tick(self)
-            if self.drained():
-                # Let the last fatigue-state publication and recorder writes go out.
-                self._let_recorder_catch_up(settle_s)
-                return True
-            if deadline is not None and time.monotonic() > deadline:
-                return False
-        return False
+        return blocks_in_flight(self.counters())
 
     def close(self) -> None:
         import rclpy

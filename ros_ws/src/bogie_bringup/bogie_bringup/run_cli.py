@@ -1,4 +1,5 @@
-"""``bogie run``: the whole graph in one process, to the end of a finite run, then the damage table."""
+"""``bogie run``: the whole graph in one process (or one process per node, ``--processes``), to
+the end of a finite run, then the damage table."""
 from __future__ import annotations
 
 from pathlib import Path
@@ -46,23 +47,31 @@ def with_table_digest(config: Path, overrides: dict) -> dict:
 
 def run_graph(config: Path, *, dashboard: bool = False, timeout_s: float | None = None,
               overrides: dict | None = None, domain_id: int | None = None, quiet: bool = False,
-              executor: str = "single", method: str | None = None):
-    """Run one configuration (with the ``method`` preset laid over it, if given); returns the
-    final FatigueState message."""
+              executor: str = "single", method: str | None = None, processes: bool = False):
+    """Run one configuration (with the ``method`` preset laid over it, if given; in one process, or
+    one process per node); returns the final FatigueState message."""
     from .monitor import GraphMonitor
+    from .process_graph import ProcessGraph
 
     if "fatigue_node" not in node_names_in(config):
         raise GraphConfigError(f"{config}: no fatigue_node section: bogie run ends with the fatigue node's "
                                "damage table (run the nodes alone to record without one)")
     overrides = with_table_digest(config, resolve_builtin_table(config, with_method(method, overrides)))
     extra = ("dashboard_node",) if dashboard else ()
-    with Graph(config, domain_id=domain_id, overrides=overrides, extra_nodes=extra, executor=executor) as graph:
+    if processes:
+        graph = ProcessGraph(config, domain_id=domain_id, overrides=overrides, extra_nodes=extra)
+    else:
+        graph = Graph(config, domain_id=domain_id, overrides=overrides, extra_nodes=extra, executor=executor)
+    with graph:
         monitor = GraphMonitor(context=graph.context)
         graph.executor.add_node(monitor)
+        if processes:
+            graph.start()
         if dashboard:
-            print(f"dashboard: {graph.nodes['dashboard_node'].url}", flush=True)
-        progress = Progress(total=getattr(graph.source, "total_distance_m", None), unit="m",
-                            label=config.stem, enabled=not quiet)
+            url = graph.dashboard_url() if processes else graph.nodes["dashboard_node"].url
+            print(f"dashboard: {url}", flush=True)
+        total = None if processes else getattr(graph.source, "total_distance_m", None)
+        progress = Progress(total=total, unit="m", label=config.stem, enabled=not quiet)
         finished = graph.run(timeout_s=timeout_s, on_tick=lambda g: progress.update(monitor.distance_m))
         progress.close()
         if not finished:
@@ -76,22 +85,26 @@ def run_graph(config: Path, *, dashboard: bool = False, timeout_s: float | None 
 def cmd_run(args) -> int:
     config = Path(args.config) if args.config else default_config()
     state = run_graph(config, dashboard=args.dashboard, timeout_s=args.timeout, quiet=args.json,
-                      executor=args.executor, method=args.method)
+                      executor=args.executor, method=args.method, processes=args.processes)
     source = f"{config} (method {args.method})" if args.method else str(config)
     print_state(state, source, as_json=args.json, top=args.top, config=str(config), method=args.method)
     return 0
 
 
 def register(subparsers) -> None:
-    parser = subparsers.add_parser("run", help="run the monitoring graph in one process",
+    parser = subparsers.add_parser("run", help="run the monitoring graph",
                                    description="Compose the nodes of a parameter file in one process "
-                                               "(one executor), run to the end, print the damage table.")
+                                               "(one executor) or one process per node (--processes), run to "
+                                               "the end, print the damage table.")
     parser.add_argument("--config", help="ROS 2 parameter file (default: the package's default.yaml)")
     parser.add_argument("--dashboard", action="store_true", help="also start the dashboard and print its URL")
     parser.add_argument("--executor", choices=EXECUTORS, default="single",
                         help="single (default): one thread; multi: rclpy's MultiThreadedExecutor, measured "
                              "far slower under the GIL (bench/bench_graph.py)")
     add_method_argument(parser)
+    parser.add_argument("--processes", action="store_true",
+                        help="every node in its own process (a core and a GIL each; same flow gate, end and damage "
+                             "as one process)")
     parser.add_argument("--timeout", type=float, default=None, help="give up after this many seconds")
     parser.add_argument("--top", type=int, default=10, help="hotspots in the table")
     parser.add_argument("--json", action="store_true", help="print JSON instead of the table")

@@ -13,6 +13,10 @@ line ``<name>: error: ...`` on stderr and exit status 2.
 
 DDS discovery stays on this computer unless the environment says otherwise
 (:func:`localhost_discovery_by_default`).
+
+A ``companion`` (``bogie_bringup.node_process``: the graph across processes) is made from
+the built node, ticked after every spin, and, while its ``stay`` is true, keeps a finished
+source spinning until a signal ends the process.
 """
 from __future__ import annotations
 
@@ -42,7 +46,7 @@ def localhost_discovery_by_default() -> str:
     return os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
 
 
-def run_node(node_class, name: str, args=None) -> int:
+def run_node(node_class, name: str, args=None, companion=None) -> int:
     """Build ``node_class()``, spin it as described above; returns the exit status."""
     try:
         check_ros_arguments(sys.argv if args is None else args, name, getattr(node_class, "PARAMETERS", ()))
@@ -56,16 +60,19 @@ def run_node(node_class, name: str, args=None) -> int:
         node = node_class()
         executor = SingleThreadedExecutor()
         executor.add_node(node)
-        while rclpy.ok() and not getattr(node, "finished", False):
+        helper = companion(node) if companion is not None else None
+        while rclpy.ok() and (not getattr(node, "finished", False) or (helper is not None and helper.stay)):
             try:
-                executor.spin_once(timeout_sec=0.1)
+                executor.spin_once(timeout_sec=0.1 if helper is None else 0.01)
             except RCLError:
                 # A signal can shut the context down between rclpy.ok() and the wait set
                 # being built: that is a shutdown, not a failure.
                 if rclpy.ok():
                     raise
                 break
-        if getattr(node, "finished", False):
+            if helper is not None:
+                helper.tick()
+        if getattr(node, "finished", False) and rclpy.ok():
             for publisher in node.publishers:
                 publisher.wait_for_all_acked(Duration(seconds=FLUSH_TIMEOUT_S))
     except (KeyboardInterrupt, ExternalShutdownException):

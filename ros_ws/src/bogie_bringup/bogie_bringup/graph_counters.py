@@ -1,0 +1,78 @@
+"""The counters a run's flow gate and end are decided on, the same in one process and across
+processes.
+
+The gate and the end count the damage path only (source -> stress_node -> fatigue_node):
+monitoring never waits on recording. At the end a healthy recorder is given time to write
+what is queued for it (``recorded_blocks``: the runner waits until it stops changing).
+
+Every node of the graph counts what it received and published (docs/conventions.md). In one
+process (``graph.Graph``) the counters are read off the node objects; across processes
+(``process_graph.ProcessGraph``) each node's process publishes its own on ``COUNTERS_TOPIC``
+(``node_process``) and the source's gate and the runner read them there. Both decide with
+``blocks_in_flight`` and ``drained`` below, on the same snapshot: ``{node name: {counter:
+value}}`` as ``node_counters`` makes it.
+"""
+from __future__ import annotations
+
+from bogie_common import topics
+
+SOURCES = ("dynamics_node", "replay_node")
+FORCE_TOPIC = topics.absolute(topics.FORCES)   # the graph runs in the root namespace
+STRESS_TOPIC = topics.absolute(topics.STRESS)
+#: Flow control of an as-fast-as-possible run: the source waits while a hop of the damage
+#: path has this many blocks under way, so nothing queues up without bound and no queue
+#: overflows.
+MAX_BLOCKS_IN_FLIGHT = 8
+#: End of a finite run: how long the recorder may take to write what is queued for it, and
+#: how long its block counts must stay unchanged to count as caught up [s].
+RECORDER_GRACE_S = 10.0
+RECORDER_QUIET_S = 0.3
+#: Where the node processes of a graph across processes publish their counters
+#: (diagnostic_msgs/DiagnosticStatus: name = node name, values = the counters).
+COUNTERS_TOPIC = "/bogie/_graph_counters"   # hidden (a "_" name): not recorded, not listed by default
+
+
+def node_counters(name: str, node) -> dict[str, int]:
+    """The counters of node ``name`` that ``blocks_in_flight`` reads (integers)."""
+    if name in SOURCES:
+        return {"published": node.blocks_published, "finished": int(bool(getattr(node, "finished", False)))}
+    if name == "stress_node":
+        return {"received": node.blocks_received, "published": node.blocks_published}
+    if name == "fatigue_node":
+        return {"received": node.blocks_received}
+    if name == "recorder_node":
+        return {"recorded": node.messages_recorded(FORCE_TOPIC) + node.messages_recorded(STRESS_TOPIC),
+                "healthy": int(bool(node.healthy)),
+                **{key: 1 for key, topic in (("takes_forces", FORCE_TOPIC), ("takes_stress", STRESS_TOPIC))
+                   if node.selection.takes(topic)}}
+    return {}
+
+
+def blocks_in_flight(counters: dict[str, dict[str, int]]) -> int:
+    """Largest number of blocks published on a hop of the damage path (source -> stress_node,
+    stress_node -> fatigue_node) and not yet received at its end (0 while the source has not
+    reported)."""
+    source = next((counters[name] for name in SOURCES if name in counters), None)
+    if source is None:
+        return 0
+    stress, fatigue = counters.get("stress_node"), counters.get("fatigue_node")
+    lags = [0]
+    if stress is not None:
+        lags.append(source["published"] - stress["received"])
+        if fatigue is not None:
+            lags.append(stress["published"] - fatigue["received"])
+    return max(lags)
+
+
+def recorded_blocks(counters: dict[str, dict[str, int]]) -> int:
+    """Blocks the recorder has written (-1: no recorder, or one that is not healthy)."""
+    recorder = counters.get("recorder_node")
+    if recorder is None or not recorder.get("healthy", 1):
+        return -1
+    return recorder["recorded"]
+
+
+def drained(counters: dict[str, dict[str, int]]) -> bool:
+    """The source finished and every block it published has gone through the damage path."""
+    source = next((counters[name] for name in SOURCES if name in counters), None)
+    return source is not None and bool(source["finished"]) and blocks_in_flight(counters) == 0

@@ -1,0 +1,107 @@
+"""One node of the graph in its own process, for ``bogie run --processes`` (``process_graph``).
+
+    python -m bogie_bringup.node_process <node name> [--graph NAME,NAME,...] --ros-args --params-file FILE [-p ...]
+
+The node is built and spun as its console entry point does (``bogie_common.node_main.run_node``:
+same parameters, same exit status on a bad one, ``destroy_node`` on the way out), with a
+companion (``GraphCompanion``) that
+
+* publishes the node's counters (``graph_counters.node_counters``) on
+  ``graph_counters.COUNTERS_TOPIC`` after every spin that changed them, with the number of
+  subscriptions matched by each of its block publishers (``matched:<topic>``) and the
+  dashboard's URL, so that the runner decides the start and the end of the run on the same
+  counters as in one process;
+* for the source, reads every node's counters there and holds the source back until every
+  node of ``--graph`` has reported and while a hop has ``MAX_BLOCKS_IN_FLIGHT`` blocks under
+  way (the in-process flow gate, across processes), and keeps the finished source's process
+  up until the runner ends the run (its last blocks stay deliverable).
+
+Counters go out RELIABLE, TRANSIENT_LOCAL, KEEP_LAST 1 per node: each message holds the
+totals, so only the newest counts, and a reader that joins late gets it at once.
+"""
+from __future__ import annotations
+
+import sys
+
+from bogie_common.node_main import run_node
+from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from .graph import node_class
+from .graph_counters import (COUNTERS_TOPIC, FORCE_TOPIC, MAX_BLOCKS_IN_FLIGHT, SOURCES, STRESS_TOPIC,
+                             blocks_in_flight, node_counters)
+
+COUNTERS_PUB_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=1,
+                              durability=DurabilityPolicy.TRANSIENT_LOCAL)
+# One writer per node process: a reader keeps enough for every writer's newest message.
+COUNTERS_SUB_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=64,
+                              durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+def counters_message(name: str, counters: dict, extra: dict | None = None) -> DiagnosticStatus:
+    values = [KeyValue(key=k, value=str(v)) for k, v in {**counters, **(extra or {})}.items()]
+    return DiagnosticStatus(level=DiagnosticStatus.OK, name=name, message="counters", values=values)
+
+
+def read_counters(msg: DiagnosticStatus) -> dict:
+    """The counters of a counters message: integers, and the other values as strings."""
+    return {kv.key: int(kv.value) if kv.value.lstrip("-").isdigit() else kv.value for kv in msg.values}
+
+
+class CountersBoard:
+    """The newest counters of every node of the graph, from ``COUNTERS_TOPIC``."""
+
+    def __init__(self, node):
+        self.counters: dict[str, dict] = {}
+        node.create_subscription(DiagnosticStatus, COUNTERS_TOPIC, self._on_counters, COUNTERS_SUB_QOS)
+
+    def _on_counters(self, msg: DiagnosticStatus) -> None:
+        self.counters[msg.name] = read_counters(msg)
+
+
+class GraphCompanion:
+    """Publishes ``node``'s counters; for a source also its flow gate (module docstring)."""
+
+    def __init__(self, name: str, node, graph: tuple[str, ...] = ()):
+        self.name, self.node, self.graph = name, node, graph
+        self._pub = node.create_publisher(DiagnosticStatus, COUNTERS_TOPIC, COUNTERS_PUB_QOS)
+        self._last = None
+        self.stay = name in SOURCES
+        if self.stay:
+            self.board = CountersBoard(node)
+            node.flow_gate = self.gate
+        self.tick()
+
+    def gate(self) -> bool:
+        """True when the source may publish: no hop has MAX_BLOCKS_IN_FLIGHT blocks under way."""
+        counters = dict(self.board.counters)
+        if any(name not in counters for name in self.graph if name != self.name):
+            return False
+        counters[self.name] = node_counters(self.name, self.node)   # its own, up to date
+        return blocks_in_flight(counters) < MAX_BLOCKS_IN_FLIGHT
+
+    def tick(self) -> None:
+        counters = node_counters(self.name, self.node)
+        counters.update({f"matched:{pub.topic_name}": pub.get_subscription_count() for pub in self.node.publishers
+                         if pub.topic_name in (FORCE_TOPIC, STRESS_TOPIC)})
+        if counters != self._last:
+            extra = {"url": self.node.url} if hasattr(self.node, "url") else None
+            self._pub.publish(counters_message(self.name, counters, extra))
+            self._last = counters
+
+
+def main(argv=None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if not argv or argv[0].startswith("-"):
+        print("usage: python -m bogie_bringup.node_process <node name> --ros-args ...", file=sys.stderr)
+        return 2
+    name = argv.pop(0)
+    graph = ()
+    if argv and argv[0] == "--graph":
+        graph = tuple(argv[1].split(","))
+        del argv[:2]
+    return run_node(node_class(name), name, argv, companion=lambda node: GraphCompanion(name, node, graph))
+
+
+if __name__ == "__main__":
+    sys.exit(main())

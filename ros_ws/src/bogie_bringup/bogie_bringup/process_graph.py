@@ -1,0 +1,171 @@
+"""The graph of one configuration with every node in its own process (``bogie run --processes``).
+
+Each node named in the parameter file runs in a process of its own
+(``python -m bogie_bringup.node_process <name> --ros-args --params-file FILE``: the node's
+own parameters and shutdown, as its console entry point), so the source, the stress and
+fatigue kernels, the recorder and the dashboard each have a core and a GIL of their own,
+and the dashboard answers while the graph runs as fast as possible.
+
+The run has the finish semantics of one process (``graph.Graph``): it is over when the
+source has finished and every block it published has reached every node downstream, decided
+by ``graph_counters.drained`` on the counters each node process publishes; the source is
+held back by the same flow gate (``node_process``). Start: the nodes downstream first; the
+source once they report and the stress publisher is matched by its subscribers, and it
+waits for its own subscribers (``wait_for_subscribers``), so no block goes out before
+every hop is connected. End: SIGINT to every process, source first (the fatigue node writes
+its checkpoint, the recorder closes its bag); a process that failed is an error naming its
+log. The runner's own node (the caller's, e.g. ``monitor.GraphMonitor``) lives in
+``context`` and is spun by ``executor``, as with ``Graph``.
+"""
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+from typing import Callable
+
+import yaml
+
+from bogie_common.node_main import localhost_discovery_by_default
+
+from .graph import FiniteRun, GraphConfigError, node_names_in
+from .graph_counters import SOURCES, STRESS_TOPIC
+
+START_TIMEOUT_S = 300.0    # for every node process to report (imports, numba compiling on a cold start, DDS)
+STOP_TIMEOUT_S = 20.0      # for a process to end after SIGINT (checkpoint, bag summary)
+
+
+def ros_argument(name: str, value) -> list[str]:
+    """``-p name:=value`` with the value in YAML (what ``--ros-args -p`` parses)."""
+    text = yaml.safe_dump(value, default_flow_style=True).strip()
+    return ["-p", f"{name}:={text.removesuffix('...').strip()}"]
+
+
+class ProcessGraph(FiniteRun):
+    """The nodes of one configuration, one process each; ``run()`` to the end as ``Graph.run``
+    (``FiniteRun``), on the counters the node processes publish."""
+
+    def __init__(self, config_path, domain_id: int | None = None, overrides: dict | None = None,
+                 extra_nodes: tuple[str, ...] = (), log_dir: Path | None = None):
+        import rclpy
+        from rclpy.context import Context
+        from rclpy.executors import SingleThreadedExecutor
+
+        from .node_process import CountersBoard
+
+        self.config_path = Path(config_path)
+        self.names = node_names_in(self.config_path, extra_nodes, overrides)
+        self.source_name = next(name for name in self.names if name in SOURCES)
+        self.overrides = overrides or {}
+        self.log_dir = Path(log_dir) if log_dir is not None else Path(tempfile.mkdtemp(prefix="bogie_processes_"))
+        self.log_dir.mkdir(parents=True, exist_ok=True)
+        localhost_discovery_by_default()      # before the environment is copied: the nodes run with it
+        self.env = dict(os.environ, **({"ROS_DOMAIN_ID": str(domain_id)} if domain_id is not None else {}))
+        self.context = Context()
+        rclpy.init(context=self.context, **({"domain_id": domain_id} if domain_id is not None else {}))
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self._node = rclpy.create_node("bogie_process_graph", context=self.context)
+        self.executor.add_node(self._node)
+        self.board = CountersBoard(self._node)
+        self.processes: dict[str, subprocess.Popen] = {}
+        self._logs = {}
+
+    # ----------------------------------------------------------------------- processes
+    def _start(self, name: str, extra: dict | None = None) -> None:
+        params = {**self.overrides.get(name, {}), **(extra or {})}
+        command = [sys.executable, "-m", "bogie_bringup.node_process", name, "--graph", ",".join(self.names),
+                   "--ros-args", "--params-file", str(self.config_path)]
+        for key, value in params.items():
+            command += ros_argument(key, value)
+        self._logs[name] = self.log_dir / f"{name}.log"
+        self.processes[name] = subprocess.Popen(command, env=self.env, stdout=self._logs[name].open("w"),
+                                                stderr=subprocess.STDOUT, start_new_session=True)
+
+    def counters(self) -> dict[str, dict]:
+        """Every node's counters, as its process last published them."""
+        return self.board.counters
+
+    def _check(self) -> None:
+        """Raise when a node process has ended before the run did (its log's last lines)."""
+        for name, process in self.processes.items():
+            if process.poll() is not None:
+                tail = self._logs[name].read_text(errors="replace").strip().splitlines()[-5:]
+                raise (GraphConfigError if process.returncode == 2 else RuntimeError)(
+                    f"{name} exited with status {process.returncode} (log {self._logs[name]}): " + " | ".join(tail))
+
+    def _spin_until(self, condition: Callable[[], bool], timeout_s: float, what: str) -> None:
+        deadline = time.monotonic() + timeout_s
+        while not condition():
+            self._check()
+            if time.monotonic() > deadline:
+                raise RuntimeError(f"timed out after {timeout_s:g} s waiting for {what} (logs in {self.log_dir})")
+            self.executor.spin_once(timeout_sec=0.02)
+
+    def start(self, runner_subscribes_forces: bool = True) -> "ProcessGraph":
+        """Start the nodes downstream, wait for them and their links, then the source.
+
+        ``runner_subscribes_forces``: the caller's node subscribes to the forces (as
+        ``GraphMonitor`` does): the source waits for it too.
+        """
+        downstream = [name for name in self.names if name != self.source_name]
+        for name in downstream:
+            self._start(name)
+        counters = self.board.counters
+        self._spin_until(lambda: all(name in counters for name in downstream), START_TIMEOUT_S,
+                         f"the node processes {downstream}")
+        recorder = counters.get("recorder_node", {})
+        stress_readers = ("fatigue_node" in self.names) + ("takes_stress" in recorder)
+        if "stress_node" in counters:
+            self._spin_until(lambda: counters["stress_node"].get(f"matched:{STRESS_TOPIC}", 0) >= stress_readers,
+                             START_TIMEOUT_S, f"the subscribers of {STRESS_TOPIC}")
+        force_readers = ("stress_node" in self.names) + ("takes_forces" in recorder) + int(runner_subscribes_forces)
+        self._start(self.source_name, {"wait_for_subscribers": force_readers})
+        return self
+
+    def dashboard_url(self, timeout_s: float = START_TIMEOUT_S) -> str:
+        """The dashboard's URL, as its process reports it."""
+        self._spin_until(lambda: "url" in self.board.counters.get("dashboard_node", {}), timeout_s, "the dashboard")
+        return self.board.counters["dashboard_node"]["url"]
+
+    # ------------------------------------------------------------------------- running
+    def run(self, timeout_s: float | None = None, on_tick: Callable | None = None, settle_s: float = 0.2) -> bool:
+        """Start (if not yet), then spin the runner's nodes until drained (True) or until
+        ``timeout_s`` (False), as ``Graph.run``."""
+        if self.source_name not in self.processes:
+            self.start()
+        return super().run(timeout_s, on_tick, settle_s)
+
+    def close(self) -> dict[str, int]:
+        """SIGINT to every process, the source first; their exit statuses (killed: -9)."""
+        import rclpy
+
+        order = [self.source_name] + [name for name in self.names if name != self.source_name]
+        for name in order:
+            process = self.processes.get(name)
+            if process is not None and process.poll() is None:
+                process.send_signal(signal.SIGINT)
+        status = {}
+        for name in order:
+            process = self.processes.get(name)
+            if process is None:
+                continue
+            try:
+                status[name] = process.wait(timeout=STOP_TIMEOUT_S)
+            except subprocess.TimeoutExpired:
+                process.kill()
+                status[name] = process.wait()
+        self.executor.shutdown()
+        self._node.destroy_node()
+        if self.context.ok():
+            rclpy.shutdown(context=self.context)
+        return status
+
+    def __enter__(self) -> "ProcessGraph":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
