@@ -15,7 +15,9 @@ messages, bytes, chunks and splits, messages dropped; WARN for topics it cannot 
 dropped, ERROR while writing fails. A failed write (disk full) never stops the node nor
 the graph: the open file is abandoned (readable up to its last complete chunk), messages
 are dropped and counted, and every ``retry_period_s`` the recorder tries a new file
-(after deleting the oldest closed files when ``max_total_bytes`` is set).
+(after deleting the oldest closed files when ``max_total_bytes`` is set). With ``max_age_s``
+the closed files last written longer ago than that are deleted at every split and at least
+once a minute.
 
 Stopping (SIGINT/SIGTERM, or :meth:`RecorderNode.close`) finishes the file (summary and
 footer) and ``metadata.yaml``. After a SIGKILL the files read back up to the last
@@ -67,6 +69,9 @@ PARAMETERS = (
     ParameterSpec("max_total_bytes", 0, "Keep the recordings in output_dir under this size [bytes], deleting "
                                         "the oldest closed files first (0 = no limit; needs split_size_bytes "
                                         "of at most half of it).", 0, 2 ** 60),
+    ParameterSpec("max_age_s", 0.0, "Delete the closed files in output_dir last written more than this long "
+                                    "ago [s] (0 = no limit; the open file is never deleted: split the "
+                                    "recording).", 0.0, 1e10),
     ParameterSpec("retry_period_s", 5.0, "After a failed write (disk full), try a new file this often [s].",
                   0.01, 3600.0),
     ParameterSpec("qos_depth", 100, "KEEP_LAST depth of the recorder's subscriptions.", 1, 100000),
@@ -131,7 +136,7 @@ class RecorderNode(Node):
             chunk_max_age_s=float(p["chunk_max_age_s"]),
             split_size_bytes=p["split_size_bytes"],
             split_duration_s=float(p["split_duration_s"]),
-            max_total_bytes=p["max_total_bytes"],
+            max_total_bytes=p["max_total_bytes"], max_age_s=float(p["max_age_s"]),
             custom_data={k: p[k] for k in IDENTITY_PARAMETERS if p[k]})
         self._qos_depth = p["qos_depth"]
         bag_name = p["bag_name"] or time.strftime("bogie_%Y_%m_%d-%H_%M_%S", time.gmtime())
@@ -148,6 +153,9 @@ class RecorderNode(Node):
         ]
         if settings.chunk_max_age_s:
             self._timers.append(steady_timer(self, settings.chunk_max_age_s / 4, self._flush_if_due))
+        if settings.max_age_s:   # files age between splits: look at least once a minute
+            self._timers.append(steady_timer(self, min(60.0, max(settings.max_age_s / 10, 0.1)),
+                                             self._apply_retention))
         self.discover()
         self.get_logger().info(f"recording to {self.writer.bag_dir}")
 
@@ -210,6 +218,11 @@ class RecorderNode(Node):
             self.get_logger().error(f"recording suspended, messages are dropped: "
                                     f"{self.writer.failure}")
             self.publish_status()
+
+    def _apply_retention(self) -> None:
+        problem = self.writer.apply_retention()
+        if problem:
+            self.get_logger().warning(problem, throttle_duration_sec=60.0)
 
     def _retry(self) -> None:
         if not self.healthy and self.writer.retry():

@@ -161,3 +161,25 @@ def test_parameters_are_declared_with_descriptions(ros_context, tmp_path):
     assert (tmp_path / "run" / "metadata.yaml").exists()
     with pytest.raises(ValueError, match="compression"):
         make_recorder(ros_context, tmp_path / "other", compression="gzip")
+
+
+def test_retention_by_age_runs_on_a_timer_between_splits(ros_context, tmp_path):
+    """max_age_s: a closed file that ages past the limit while the node records goes (no
+    split needed, a timer looks); the open file, however old, stays."""
+    executor = SingleThreadedExecutor(context=ros_context)
+    recorder = make_recorder(ros_context, tmp_path, topics=["/bogie/none"], split_size_bytes=1 << 20,
+                             max_age_s=1.0)
+    executor.add_node(recorder)
+    old = tmp_path / "earlier"                      # a bag of an earlier start, closed
+    old.mkdir()
+    (old / "metadata.yaml").write_text("rosbag2_bagfile_information: {}\n")
+    (old / "earlier_0.mcap").write_bytes(b"\0" * 1000)
+    open_file = tmp_path / "run" / "run_0.mcap"
+    two_hours_ago = time.time() - 7200.0
+    os.utime(open_file, (two_hours_ago, two_hours_ago))  # as if nothing came for two hours
+    try:
+        assert spin_until(executor, lambda: not old.exists(), 10.0)
+        assert open_file.exists() and recorder.writer.status.files_deleted == 1
+    finally:
+        recorder.close()
+        executor.shutdown()

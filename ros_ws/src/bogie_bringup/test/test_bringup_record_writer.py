@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 import os
 import sys
+import time
 
 import numpy as np
 import pytest
@@ -388,6 +389,46 @@ def test_retention_keeps_the_output_folder_under_its_limit(tmp_path):
     assert [m.message.sequence for m in read_messages(str(out / "new"))][-1] == 299
     with pytest.raises(RecordingError, match="max_total_bytes"):
         RecordingSettings(max_total_bytes=100_000)                 # no splitting: nothing to delete
+
+
+def test_retention_by_age_deletes_the_closed_files_older_than_the_limit(tmp_path):
+    """max_age_s: every closed file last written longer ago than the limit goes (whatever the
+    size), at a split and when asked; the open one and the files within the limit stay, and
+    so does anything that is not a recorded file, however old."""
+    out = tmp_path / "bags"
+    out.mkdir()
+    checkpoint = out / "fatigue.ckpt"
+    checkpoint.write_bytes(b"\1" * 1000)
+    settings = RecordingSettings(split_size_bytes=100_000, max_age_s=3600.0)
+    old = BagWriter(str(out / "old"), settings)
+    old.add_topic(topic_info("/bogie/forces", "bogie_msgs/msg/ForceBlock"))
+    for i in range(60):
+        old.write("/bogie/forces", _forces(i), T0_NS + i * STEP_NS)
+    old.close()
+    writer = BagWriter(str(out / "new"), settings)
+    writer.add_topic(topic_info("/bogie/forces", "bogie_msgs/msg/ForceBlock"))
+    for i in range(60):
+        writer.write("/bogie/forces", _forces(i), T0_NS + i * STEP_NS)
+    files = sorted(out.glob("*/*.mcap"), key=lambda p: p.stat().st_mtime)
+    open_file = out / "new" / f"new_{writer.status.split_count}.mcap"
+    assert len(files) >= 5 and writer.status.files_deleted == 0       # nothing is old yet
+    now = time.time()
+    aged = [p for p in files if p.parent.name == "old"] + [out / "new" / "new_0.mcap", open_file]
+    for path in aged + [checkpoint]:
+        os.utime(path, (now - 7200.0, now - 7200.0))                   # two hours ago
+    assert writer.apply_retention() == ""
+    left = set(out.glob("*/*.mcap"))
+    assert left == set(files) - set(aged) | {open_file}               # the open file stays
+    assert not (out / "old").exists() and checkpoint.exists()
+    assert writer.status.files_deleted == len(aged) - 1
+    for i in range(60, 120):                          # splits: the files within the limit stay
+        writer.write("/bogie/forces", _forces(i), T0_NS + i * STEP_NS)
+    assert set(out.glob("*/*.mcap")) >= left and writer.status.files_deleted == len(aged) - 1
+    writer.close()
+    kept = yaml.safe_load((out / "new" / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    assert set(kept["relative_file_paths"]) == {p.name for p in (out / "new").glob("*.mcap")}
+    with pytest.raises(RecordingError, match="max_age_s"):
+        RecordingSettings(max_age_s=-1.0)
 
 
 def test_an_unwritable_output_folder_is_one_error_at_start(tmp_path):

@@ -29,8 +29,9 @@ finished (:func:`.bag_metadata.rosbag2_record`).
 A failed write (disk full, I/O error) never raises to the caller: the writer abandons
 the open file (what it holds up to its last complete chunk stays readable), drops every
 message until :meth:`BagWriter.retry` manages to open a new file, and counts what it
-dropped (:class:`RecordingStatus`). With ``max_total_bytes`` the oldest closed files of
-the output folder are deleted to keep the recordings under that size (:mod:`.retention`).
+dropped (:class:`RecordingStatus`). With ``max_total_bytes`` and ``max_age_s`` the oldest
+closed files of the output folder are deleted to keep the recordings under that size and
+age (:mod:`.retention`).
 """
 from __future__ import annotations
 
@@ -83,6 +84,9 @@ class RecordingSettings:
                       closed files first (at each split the closed ones are brought under
                       ``max_total_bytes - split_size_bytes``, room for the next file);
                       needs ``split_size_bytes`` of at most half
+    max_age_s         ... and delete the closed files last written more than this long
+                      ago [s] (wall clock); the open file is never deleted, so split the
+                      recording for the limit to hold
     """
 
     compression: str = "zstd"
@@ -92,6 +96,7 @@ class RecordingSettings:
     split_duration_s: float = 0.0
     custom_data: dict = field(default_factory=dict)
     max_total_bytes: int = 0
+    max_age_s: float = 0.0
 
     def __post_init__(self):
         if self.compression not in COMPRESSIONS:
@@ -103,7 +108,7 @@ class RecordingSettings:
                 raise RecordingError(f"{name}: {value!r} is not a whole number >= 0")
         if self.chunk_size_bytes == 0:
             raise RecordingError("chunk_size_bytes: must be > 0")
-        for name in ("chunk_max_age_s", "split_duration_s"):
+        for name in ("chunk_max_age_s", "split_duration_s", "max_age_s"):
             value = getattr(self, name)
             if not isinstance(value, (int, float)) or not value >= 0 or value == float("inf"):
                 raise RecordingError(f"{name}: {value!r} is not a finite number >= 0")
@@ -446,14 +451,27 @@ class BagWriter:
         return rosbag2_record(self._files, list(self._topics.values()), self.settings.compression,
                               self.settings.custom_data)
 
+    def apply_retention(self) -> str:
+        """Delete the closed files beyond the limits now (call it periodically: files age
+        between splits). Returns '' or why a file could not be deleted; recording goes on."""
+        if self._closed:
+            return ""
+        try:
+            self._apply_retention()
+        except OSError as exc:
+            return f"retention in {os.path.dirname(self.bag_dir)}: {exc.strerror or exc}"
+        return ""
+
     def _apply_retention(self) -> None:
-        """Delete the oldest closed files so that they leave room for a whole open file."""
-        if not self.settings.max_total_bytes:
+        """Delete the closed files older than ``max_age_s`` and the oldest closed files
+        beyond what leaves room for a whole open file."""
+        settings = self.settings
+        if not settings.max_total_bytes and not settings.max_age_s:
             return
         protect = frozenset() if self._file is None else frozenset(
             [os.path.join(self.bag_dir, self._files[-1].path)])
-        deleted = enforce_retention(os.path.dirname(self.bag_dir),
-                                    self.settings.max_total_bytes - self.settings.split_size_bytes, protect)
+        limit = settings.max_total_bytes - settings.split_size_bytes if settings.max_total_bytes else 0
+        deleted = enforce_retention(os.path.dirname(self.bag_dir), limit, protect, settings.max_age_s)
         own = {os.path.basename(p) for p in deleted if os.path.dirname(p) == self.bag_dir}
         if own:
             self._files = [f for f in self._files if f.path not in own]

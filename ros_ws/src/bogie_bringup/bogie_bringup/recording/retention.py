@@ -1,9 +1,11 @@
-"""Retention: keep the recordings of one output folder under a size limit (no rclpy).
+"""Retention: keep the recordings of one output folder under a size and an age limit (no rclpy).
 
 A train computer records for months into one ``output_dir``; every start of the graph
 makes a new bag folder there. :func:`enforce` deletes the oldest *closed* MCAP files of
-the bag folders in ``output_dir`` (by modification time, oldest first) until all of them
-together take at most ``max_total_bytes``. It never deletes a file it is told to protect
+the bag folders in ``output_dir`` (by modification time, oldest first): every file last
+written more than ``max_age_s`` ago, then more until all of them together take at most
+``max_total_bytes``. A file's modification time is the time of its last message, so a
+file goes only once all it holds is older than the age limit. It never deletes a file it is told to protect
 (the recorder's open file) and never anything but ``.mcap`` files listed in a bag
 folder (a folder with a ``metadata.yaml``): a checkpoint or any other file in
 ``output_dir`` is never touched. The ``metadata.yaml`` of a bag that lost files is
@@ -11,7 +13,9 @@ rewritten without them, and a bag folder left without files is removed.
 """
 from __future__ import annotations
 
+import math
 import os
+import time
 
 import yaml
 
@@ -37,20 +41,24 @@ def recorded_files(output_dir: str) -> list[tuple[float, int, str]]:
     return sorted(found)
 
 
-def enforce(output_dir: str, max_total_bytes: int, protect: frozenset = frozenset()) -> list[str]:
-    """Delete the oldest unprotected recorded files until the total is <= max_total_bytes.
+def enforce(output_dir: str, max_total_bytes: int, protect: frozenset = frozenset(),
+            max_age_s: float = 0.0, now_s: float | None = None) -> list[str]:
+    """Delete the oldest unprotected recorded files: those last written more than
+    ``max_age_s`` before ``now_s`` (default: now, wall clock), then more until the total is
+    <= max_total_bytes.
 
-    Returns the paths deleted. ``max_total_bytes`` 0 means no limit. Protected files (the
-    open one) count towards the total but are never deleted.
+    Returns the paths deleted. ``max_total_bytes`` or ``max_age_s`` 0 means no such limit.
+    Protected files (the open one) count towards the total but are never deleted.
     """
-    if not max_total_bytes:
+    if not max_total_bytes and not max_age_s:
         return []
     files = recorded_files(output_dir)
     total = sum(size for _, size, _ in files)
     protected = {os.path.abspath(p) for p in protect}
+    oldest_kept = (time.time() if now_s is None else now_s) - max_age_s if max_age_s else -math.inf
     deleted = []
-    for _, size, path in files:
-        if total <= max_total_bytes:
+    for mtime, size, path in files:
+        if mtime >= oldest_kept and (not max_total_bytes or total <= max_total_bytes):
             break
         if os.path.abspath(path) in protected:
             continue
