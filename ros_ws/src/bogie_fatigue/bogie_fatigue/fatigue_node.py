@@ -28,6 +28,8 @@ The checkpoint (damage, counts and the position of every input stream) is writte
 unreadable, stops the node with an error unless ``checkpoint.reset_on_start`` is set. A
 write that fails later (disk full) is an ERROR on /diagnostics and is retried every
 CHECKPOINT_RETRY_S; the previous checkpoint stays as it was.
+The numba kernels are compiled (or loaded from numba's cache) at start, before spinning
+(``FatigueMonitor.warm_up``), so the first block's callback waits for no compiler.
 """
 import array
 import math
@@ -109,6 +111,9 @@ class FatigueNode(Node):
             except OSError as error:
                 raise ValueError(f"checkpoint.path {self.checkpoint_path}: cannot write the checkpoint: "
                                  f"{error.strerror or error}") from None
+        # Compile the kernels now, not in the first block's callback (tens of seconds on a cold
+        # machine, with services and diagnostics silent); from numba's cache: milliseconds.
+        warm_s = self.monitor.warm_up()
         self._state_pub = self.create_publisher(FatigueState, topics.FATIGUE_STATE, STATE_QOS)
         self._report = diagnostics.Diagnostics(self)
         self.create_subscription(StressBlock, topics.STRESS, self._on_stress, BLOCK_QOS)
@@ -120,7 +125,8 @@ class FatigueNode(Node):
         steady_timer(self, self._publish_period_s, self._on_timer)
         steady_timer(self, DIAGNOSTICS_PERIOD_S, self._publish_diagnostics)
         sn_text, ms_text = self.model.describe()
-        self.get_logger().info(f"S-N: {sn_text}; mean stress: {ms_text}; checkpoint: {path or 'none'}")
+        self.get_logger().info(f"S-N: {sn_text}; mean stress: {ms_text}; checkpoint: {path or 'none'}; "
+                               f"kernels ready in {warm_s:.2f} s")
 
     # ------------------------------------------------------------ persistence
     def _restore(self, reset_on_start):

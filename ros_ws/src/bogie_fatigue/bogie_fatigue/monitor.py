@@ -27,7 +27,7 @@ import numpy as np
 from bogie_common.stream_integrity import MAX_JUMP_BLOCKS, BlockId, SequenceTracker
 
 from . import checkpoint, damage
-from .rainflow import ResidueOverflowError, StreamingRainflow
+from .rainflow import ResidueOverflowError, StreamingRainflow, warm_up
 
 OK, WARN, ERROR = 0, 1, 2
 LEVEL_NAMES = {OK: "OK", WARN: "WARN", ERROR: "ERROR"}
@@ -107,6 +107,12 @@ class FatigueMonitor:
         self.elapsed_s = 0.0
         self.distance_m = 0.0
         self.last_stamp_ns = 0
+
+    def warm_up(self):
+        """Compile (or load from numba's cache) the kernels :meth:`accept` and
+        :meth:`snapshot` run, so that the first block does not wait for the compiler;
+        the state is untouched. Returns the seconds it took (``rainflow.warm_up``)."""
+        return warm_up(self.model)
 
     @property
     def last_block(self):

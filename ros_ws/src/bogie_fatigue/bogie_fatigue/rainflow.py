@@ -23,6 +23,8 @@ Conventions
 * 0 or 1 samples, or a constant signal, give no cycles; 2 distinct samples give one
   half cycle ("half") or one full cycle ("repeated").
 """
+import time
+
 import numpy as np
 from bogie_common.channel_threads import ChannelPool
 
@@ -76,6 +78,27 @@ def _count_repeating(x):
     rows = counter._recorded(0)
     rows[:, 3:] = order[rows[:, 3:].astype(np.int64)]
     return rows
+
+
+def warm_up(model=None, dtype=np.float64):
+    """Compile, or load from numba's cache, every kernel that pushes of ``dtype`` blocks and
+    the damage readers of a stream with ``model`` run, on a throwaway two-channel stream.
+
+    numba compiles a kernel at its first call for the argument types it meets; a node
+    that waits for its first block to do so sits in that callback for tens of seconds on a
+    cold machine (its services and diagnostics silent). Called before spinning, this moves
+    that wait to the start; with numba's on-disk cache it costs milliseconds. Returns the
+    seconds it took.
+    """
+    started = time.perf_counter()
+    stream = StreamingRainflow(2, model=model, initial_capacity=2, threads=1)
+    history = np.array([[0.0, 1.0], [3.0, -2.0], [-1.0, 4.0], [2.0, -3.0], [-2.0, 2.0], [1.0, 0.0]], dtype=dtype)
+    stream.push(history)          # the first block of a stream ...
+    stream.push(history[::-1])    # ... and the next ones (a residue that outgrows its pool)
+    stream.max_range
+    if model is not None:
+        stream.damage_with_residue
+    return time.perf_counter() - started
 
 
 class StreamingRainflow:
