@@ -20,18 +20,23 @@ hotspot-sample (it is per-hotspot work, linear in the samples).  Their damage, c
 with the same fatigue model from their cycles (residue as half cycles), is compared with
 ours.  Ours runs on 1 thread and on every core (``--threads``; the shards of hotspots
 on threads, bit-identical damage, checked here): the scaling is printed.  The peers run
-on one core.
+on one core. The stress and the peers' products use one BLAS thread (``blas_one_thread``:
+OpenBLAS's idle workers would otherwise spin on the second core through the timed pushes).
 
-The machine may be shared: figures are noisy; the load average is printed.
+The machine may be shared: figures are noisy; the load average is printed. ``--repeats N``
+times every configuration of ours N times, 1 thread and every core in turn, and keeps the
+best of each (a shared VM's per-core speed swings between runs).
 
     python bench/bench_fatigue.py            # full workload (a few minutes)
     python bench/bench_fatigue.py --quick    # 1,000 hotspots x 20,000 samples
     python bench/bench_fatigue.py --quick --hotspots 2000   # issue 17's rough load: 2,000 x 20,000
+    python bench/bench_fatigue.py --quick --hotspots 2000 --workload rough --repeats 3   # that load alone, best of 3
 """
 import argparse
 import os
 import time
 
+import blas_one_thread  # noqa: F401  (before numpy)
 import numpy as np
 from bogie_common.channel_threads import machine_threads
 from scipy import signal
@@ -132,8 +137,9 @@ def warm_up(fm):
     c.push(np.random.default_rng(0).standard_normal((200, 2)) * 1e8)
 
 
-def run_workload(title, forces, n_hot, n_peer, fm, rng, threads):
-    """Time ours (1 thread and ``threads``) and the peers on one force set; print the table."""
+def run_workload(title, forces, n_hot, n_peer, fm, rng, threads, repeats):
+    """Time ours (1 thread and ``threads``, best of ``repeats``) and the peers on one force set;
+    print the table."""
     n_samp = forces.shape[0]
     unit = rng.uniform(-1.0, 1.0, (6, n_hot)) * 300e6 / (6 * np.abs(forces).max())     # Pa per N
     load0 = os.getloadavg()[0]
@@ -141,16 +147,18 @@ def run_workload(title, forces, n_hot, n_peer, fm, rng, threads):
     rate = {}
     counters = {}
     for block in (100, 1000):
+        for _ in range(repeats):
+            for t in sorted({1, threads}):      # in turn, so that both see the same machine
+                busy, counters[block, t] = ours(forces, unit, block, fm, t)
+                rate[block, t] = max(rate.get((block, t), 0.0), n_hot * n_samp / busy)
         for t in sorted({1, threads}):
-            busy, counter = ours(forces, unit, block, fm, t)
-            counters[block, t] = counter
-            rate[block, t] = n_hot * n_samp / busy
             rows.append((f"bogie_fatigue StreamingRainflow, {t} thr.", f"{block}", rate[block, t], n_hot, None))
     ref = counters[1000, 1]
     for key, counter in counters.items():
         assert np.array_equal(counter.damage_with_residue, ref.damage_with_residue), f"{key} changed the damage"
-    busy, single = ours(forces, unit, 1000, fm, threads, np.float32)
-    rate["float32"] = n_hot * n_samp / busy
+    for _ in range(repeats):
+        busy, single = ours(forces, unit, 1000, fm, threads, np.float32)
+        rate["float32"] = max(rate.get("float32", 0.0), n_hot * n_samp / busy)
     rows.append((f"  same, float32 stress, {threads} thr.", "1000", rate["float32"], n_hot,
                  float(np.max(np.abs(single.damage_with_residue / ref.damage_with_residue - 1)))))
     peer_ids = rng.choice(n_hot, size=n_peer, replace=False)
@@ -175,7 +183,8 @@ def run_workload(title, forces, n_hot, n_peer, fm, rng, threads):
     print(f"signal: {turning:.3f} turning points per sample, {ref.cycles_counted.mean() / n_samp:.4f} closed "
           f"cycles per sample; residue max {ref.residue_lengths().max()} points; "
           f"damage min/max {ref.damage_with_residue.min():.2e}/{ref.damage_with_residue.max():.2e}")
-    print(f"load average {load0:.2f} -> {load1:.2f} on {os.cpu_count()} cores (shared machine: noisy figures)\n")
+    print(f"load average {load0:.2f} -> {load1:.2f} on {os.cpu_count()} cores (shared machine: noisy figures); "
+          f"ours: best of {repeats}\n")
     print(f"| {'method':40s} | {'block':>13s} | {'hotspot-samples/s':>17s} | {'vs pyLife':>9s} | "
           f"{'damage rel. diff':>16s} | {'timed on':>9s} |")
     print(f"|{'-' * 42}|{'-' * 15}|{'-' * 19}|{'-' * 11}|{'-' * 18}|{'-' * 11}|")
@@ -212,6 +221,9 @@ def main():
     ap.add_argument("--peer-hotspots", type=int, help="hotspots timed per peer (default 20; quick 4)")
     ap.add_argument("--threads", type=int, default=machine_threads(),
                     help="threads of the multi-threaded runs (default: every core)")
+    ap.add_argument("--workload", choices=("both", "simulated", "rough"), default="both",
+                    help="force sets to run (rough: issue 17's load)")
+    ap.add_argument("--repeats", type=int, default=1, help="runs of each configuration of ours; the best is kept")
     args = ap.parse_args()
     n_hot = args.hotspots or (1000 if args.quick else 10_000)
     n_samp = args.samples or (20_000 if args.quick else 100_000)
@@ -220,10 +232,12 @@ def main():
     fm = model()
     warm_up(fm)
     print(f"fatigue model: {fm.sn.description}; Goodman")
-    run_workload("simulated forces (bogie_dynamics, FRA 4, 80 km/h, 10 kHz)", simulated_forces(n_samp), n_hot,
-                 n_peer, fm, rng, args.threads)
-    run_workload("rough forces (band-limited noise, 1 kHz)", rough_forces(n_samp, rng), n_hot, n_peer, fm, rng,
-                 args.threads)
+    if args.workload in ("both", "simulated"):
+        run_workload("simulated forces (bogie_dynamics, FRA 4, 80 km/h, 10 kHz)", simulated_forces(n_samp), n_hot,
+                     n_peer, fm, rng, args.threads, args.repeats)
+    if args.workload in ("both", "rough"):
+        run_workload("rough forces (band-limited noise, 1 kHz)", rough_forces(n_samp, rng), n_hot, n_peer, fm, rng,
+                     args.threads, args.repeats)
     print("\nfatpack bins the signal into k intervals before counting (hysteresis filter), so its ranges, and its "
           "damage, differ slightly; pyLife and rainflow count the exact signal.")
 

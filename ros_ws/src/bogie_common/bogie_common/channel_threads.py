@@ -28,10 +28,12 @@ from typing import Callable, Sequence
 #: write the same cache line of a per-channel array.
 ALIGN_CHANNELS = 8
 #: Channel-samples per shard below which the shards run in the calling thread, one after
-#: the other (about 1 ms of kernel time): a hand-over to a worker costs tens of microseconds
-#: on an idle machine, but milliseconds when the cores are busy with other processes (the
-#: woken worker and the caller contend for the GIL and a core), as bench_graph measured.
-MIN_ITEMS_PER_THREAD = 1 << 17
+#: the other (about 0.7 ms of rainflow kernel time, 1.2 ms of stress superposition, on one
+#: core): a hand-over to a worker costs tens of microseconds on an idle machine, but
+#: milliseconds when the cores are busy with other processes (the woken worker and the
+#: caller contend for the GIL and a core), as bench_graph measured. Blocks of 100 samples
+#: go to the threads from about 1,300 channels on 2 threads.
+MIN_ITEMS_PER_THREAD = 1 << 16
 
 _executors: dict[int, ThreadPoolExecutor] = {}
 _executors_lock = threading.Lock()

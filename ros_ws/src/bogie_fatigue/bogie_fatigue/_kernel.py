@@ -29,7 +29,8 @@ state, so that a bad block is refused whole.  ``count_events`` then serves the e
 order (per channel in time order): the counting loop with the turning point as the top,
 then the point is stored; closed cycles go to a buffer, whose Miner damage
 ``add_damage`` computes in vectorised passes (with ``_exp_log``'s exp and log) and adds
-to each channel's compensated sum in the same order.  The work per sample is a few
+to each channel's compensated sum in the same order (``serve_events`` runs both, buffer
+after buffer, in one call that holds no GIL).  The work per sample is a few
 vector instructions; the work per turning point and per closed cycle is constant
 (amortised).  Both passes work on a range of channels and touch nothing of the others,
 so ``rainflow.StreamingRainflow`` runs disjoint ranges on threads at once (the kernels
@@ -452,6 +453,40 @@ def count_events(last_row, last_row_index, first_index, c0, c1, start, nev, ev_a
         plen[c] = L
     clo_n[0] = n_clo
     return nev + nc
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def serve_events(last_row, last_row_index, first_index, c0, c1, start, nev, ev_at, ev_val, dscr,
+                 pool_v, pool_i, offset, cap, plen, top_v, top_i, dirn, v, Y, start_i,
+                 counted, maxrng, half_at_start,
+                 keep, record, clo_ch, clo_r, clo_m, clo_w, clo_s, clo_i, clo_n, damage_here, m, dsum, dcomp):
+    """``count_events`` from item ``start``; with ``damage_here`` (closed cycles kept for their
+    damage only) every time the closure buffer fills, and at the end, ``add_damage`` of its
+    rows, and the counting goes on, all in this one call (no return to the interpreter,
+    which would take the GIL that the other shards' threads need).
+
+    Returns the item to go on from, as ``count_events`` does: ``nev + c1 - c0`` when all are
+    served; else the caller must take the buffered closures (``clo_n[0]`` rows; 0 with
+    ``damage_here``) or grow the channel's pool or the closure buffer, and call again.
+    Closed cycles reach ``add_damage`` in the order they close, whatever the buffer's size,
+    so the damage is the same bit for bit as with one ``add_damage`` per buffer.
+    """
+    done = nev + c1 - c0
+    q = start
+    while True:
+        q = count_events(last_row, last_row_index, first_index, c0, c1, q, nev, ev_at, ev_val, dscr,
+                         pool_v, pool_i, offset, cap, plen, top_v, top_i, dirn, v, Y, start_i,
+                         counted, maxrng, half_at_start,
+                         keep, record, clo_ch, clo_r, clo_m, clo_w, clo_s, clo_i, clo_n)
+        if not damage_here:
+            return q
+        add_damage(clo_ch, clo_r, clo_m, clo_w, clo_n[0], m, dsum, dcomp)
+        clo_n[0] = 0
+        if q == done:
+            return q
+        c = ev_at[q] & CHANNEL_BITS if q < nev else c0 + q - nev
+        if (q < nev and plen[c] >= cap[c]) or plen[c] > clo_ch.size:   # room needed: the caller's job
+            return q
 
 
 DAMAGE_CHUNK = 1024   # closed cycles per pass of add_damage (its scratch stays in L1)

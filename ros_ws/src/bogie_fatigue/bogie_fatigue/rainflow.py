@@ -197,7 +197,8 @@ class StreamingRainflow:
 
         Two kernel passes per shard of channels, the shards at once on the pool's threads:
         ``scan_reversals`` reads the block once (events, finiteness) without changing the
-        state, then, once every shard's scan has passed, ``count_events`` serves the events.
+        state, then, once every shard's scan has passed, ``serve_events`` serves the events (and
+        adds the closed cycles' damage).
         A residue that needs more room stops its shard; the pool is grown (between the
         threads' runs: it is repacked) and the shard goes on.
         """
@@ -232,18 +233,24 @@ class StreamingRainflow:
                 self._grow(channels, self._plen[channels] + 1)
 
     def _count(self, shard, block, first_index):
-        """``count_events`` of one shard until done or a channel's pool is full (``shard.q``)."""
+        """``serve_events`` of one shard until done or a channel's pool is full (``shard.q``).
+
+        Closed cycles kept for their damage alone (a model, no records, no subclass's use)
+        get it inside the kernel call, without the GIL; the others are taken here.
+        """
         clo_n = np.zeros(1, dtype=np.int64)
-        keep = self.model is not None or self.record_cycles or self._KEEP_CLOSURES
+        python_takes = self.record_cycles or self._KEEP_CLOSURES
+        keep = self.model is not None or python_takes
+        damage_here = self.model is not None and not python_takes
         shard.done = shard.nev + shard.c1 - shard.c0
         q = shard.q
         while True:
-            q = _kernel.count_events(block[-1], block.shape[0] - 1, first_index, shard.c0, shard.c1, q, shard.nev,
+            q = _kernel.serve_events(block[-1], block.shape[0] - 1, first_index, shard.c0, shard.c1, q, shard.nev,
                                      shard.ev_at, shard.ev_val, self._dscr, self._pool_v, self._pool_i, self._offset,
                                      self._cap, self._plen, self._top_v, self._top_i, self._dirn, self._v, self._Y,
                                      self._start_i, self._counted, self._maxrng, self._half_at_start, keep,
                                      self.record_cycles, shard.clo_ch, shard.clo_r, shard.clo_m, shard.clo_w,
-                                     shard.clo_s, shard.clo_i, clo_n)
+                                     shard.clo_s, shard.clo_i, clo_n, damage_here, self._m, self._dsum, self._dcomp)
             if clo_n[0]:
                 self._take_closures(shard, int(clo_n[0]))
                 clo_n[0] = 0
@@ -273,7 +280,7 @@ class StreamingRainflow:
         Raises ValueError, with nothing changed, when the block or ``prev`` holds a NaN or
         Inf; ``first_row`` is the row of the caller's block that ``block`` starts at.
         """
-        if not np.isfinite(prev).all():
+        if first_row and not np.isfinite(prev).all():     # else prev is the pending points: finite
             raise ValueError(f"block: NaN or Inf at sample 0, channel {int(np.flatnonzero(~np.isfinite(prev))[0])}")
 
         def scan(shard):
@@ -312,9 +319,9 @@ class StreamingRainflow:
         Only channels whose residue could reach the limit within this block are tried,
         sample by sample, on a copy of their state.
         """
-        at_risk = np.flatnonzero(self.residue_lengths() + block.shape[0] > self.max_residue)
-        if not at_risk.size:
+        if self._plen.max() + 1 + block.shape[0] <= self.max_residue:     # none can (the common case)
             return
+        at_risk = np.flatnonzero(self.residue_lengths() + block.shape[0] > self.max_residue)
         trial = StreamingRainflow(at_risk.size, _half_at_start=self._half_at_start, threads=1,
                                   initial_capacity=int(self._plen[at_risk].max()) + 2)
         for j, c in enumerate(at_risk):
@@ -438,6 +445,8 @@ class StreamingRainflow:
             raise ValueError("state: array sizes are inconsistent")
         if np.any(plen < 0) or np.any(plen >= max_residue) or not np.isin(arrays["dirn"], (-1, 0, 1)).all():
             raise ValueError("state: residue lengths or directions out of range")
+        if not all(np.isfinite(a).all() for a in (arrays["top_v"], arrays["v"], pool_v)):
+            raise ValueError("state: NaN or Inf among the residue's values")     # a push trusts them
         cap = max(int(initial_capacity), int(plen.max(initial=0)) + 2)
         obj = cls(n, model=model, initial_capacity=cap, max_residue=max_residue, threads=threads)
         for k in cls._STATE_KEYS:
@@ -452,7 +461,7 @@ class StreamingRainflow:
 
 class _Shard:
     """Working memory of one shard of channels ``c0..c1-1`` (``StreamingRainflow._feed``):
-    its events (``nev`` of them in ``ev_at``/``ev_val``), the item of ``count_events`` to go
+    its events (``nev`` of them in ``ev_at``/``ev_val``), the item of ``serve_events`` to go
     on from (``q``; ``done`` when all are served) and its buffer of closed cycles."""
 
     def __init__(self, c0, c1, record_cycles):

@@ -96,6 +96,18 @@ def test_state_round_trip_continues_exactly():
     np.testing.assert_array_equal(b.residue(3), ref.residue(3))
 
 
+@pytest.mark.parametrize("key", ["top_v", "v", "pool_v"])
+def test_a_state_with_non_finite_residue_values_is_refused(key):
+    # a push checks only the new samples: the pending points it continues from must be finite
+    a = StreamingRainflow(3, model=MODEL)
+    a.push(histories(np.random.default_rng(3), 300, 3, "walk"))
+    state = a.get_state()
+    state[key] = state[key].copy()
+    state[key][-1] = np.nan
+    with pytest.raises(ValueError, match="NaN or Inf"):
+        StreamingRainflow.from_state(state, model=MODEL)
+
+
 def alternating(n_reversals, start=0.0):
     """A history whose every sample after the first is a reversal (growing amplitude)."""
     k = np.arange(n_reversals + 1)
