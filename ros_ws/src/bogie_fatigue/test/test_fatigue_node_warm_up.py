@@ -66,7 +66,7 @@ def run(mode, domain_id):
 def test_first_block_compiles_nothing_after_the_start(ros_domain_id):
     node = run("node", ros_domain_id)
     assert not any(node["fresh"].values())                       # a fresh process: nothing compiled
-    used = {"scan_reversals", "count_events", "add_damage", "residue_damage", "residue_max_range"}
+    used = {"scan_reversals", "serve_events", "residue_damage", "residue_max_range"}   # the kernels a push calls
     assert all(node["started"][k] >= 1 for k in used), node["started"]
     assert node["after_first_block"] == node["started"] and node["accepted"] == 1
     library = run("library", ros_domain_id)                     # without the warm-up the first block
