@@ -96,8 +96,8 @@ class SolverParams:
     are added as a static correction (``newmark_kernel``: the mode-acceleration method)."""
 
     time_step_s: float = 1.0e-4
-    modes: int = 300
-    sleepers: int = 100
+    modes: int = 186
+    sleepers: int = 62
     newton_tolerance_m: float = 1.0e-12
     newton_max_iterations: int = 50
     static_correction: bool = True
@@ -302,7 +302,7 @@ def config_from_dict(data: Mapping, source: str = "<dict>", lines: dict | None =
                           f"expected true or false, got {correction!r}")
     s = _section({k: v for k, v in solver_raw.items() if k != "static_correction"}
                  if isinstance(solver_raw, dict) else solver_raw, ("solver",), {
-        "time_step_s": (_POSITIVE, 1.0e-4), "modes": (_POSITIVE, 300), "sleepers": (_POSITIVE, 100),
+        "time_step_s": (_POSITIVE, 1.0e-4), "modes": (_POSITIVE, 186), "sleepers": (_POSITIVE, 62),
         "newton_tolerance_m": (_POSITIVE, 1.0e-12), "newton_max_iterations": (_POSITIVE, 50)},
         source, lines)
     for key in ("modes", "sleepers", "newton_max_iterations"):

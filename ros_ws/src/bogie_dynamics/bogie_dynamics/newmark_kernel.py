@@ -125,12 +125,17 @@ def _residual(S, d0, d, P, out, nc):
 @njit(cache=True)
 def _newton(S, d0, d, P, law, ch, klin, tol, max_iter, nc, J, w):
     """Solve d + S P(d) = d0 for the contact compressions d (in place, P updated): Newton with
-    step halving on the residual norm; converged when the last update is <= tol [m].
-    Returns the number of iterations, or -1. ``w`` is a (6, nc) work array."""
+    step halving on the residual norm; converged when the last update is <= tol [m], or when
+    the residual is <= tol / 2 in every contact (the next update, J^-1 R with J = I + S P' and
+    S P' of non-negative eigenvalues, would then be below tol: the iteration that only confirms
+    convergence is saved). Returns the number of iterations (0: the start already converged),
+    or -1. ``w`` is a (6, nc) work array."""
     R, dP, dn, dt_, Pt, dPt = w[0], w[1], w[2], w[3], w[4], w[5]
     for j in range(nc):
         P[j], dP[j] = _contact_force(law, ch, klin, d[j])
     res = _residual(S, d0, d, P, R, nc)
+    if _below(R, 0.5 * tol, nc):
+        return 0
     for it in range(1, max_iter + 1):
         for j in range(nc):
             for l in range(nc):
@@ -153,10 +158,19 @@ def _newton(S, d0, d, P, law, ch, klin, tol, max_iter, nc, J, w):
             d[j] = dt_[j]
             P[j] = Pt[j]
             dP[j] = dPt[j]
-        res = _residual(S, d0, d, P, R, nc)
-        if big <= tol:
+        res = new_res           # R holds the residual of the point just accepted
+        if big <= tol or _below(R, 0.5 * tol, nc):
             return it
     return -1
+
+
+@njit(cache=True, inline="always")
+def _below(R, bound, nc):
+    """Every |R_j| <= bound."""
+    for j in range(nc):
+        if abs(R[j]) > bound:
+            return False
+    return True
 
 
 @njit(cache=True, inline="always")
@@ -298,7 +312,7 @@ def run_chunk(n_steps, dt, speed,
               irr,
               out_P, out_prim, out_sec, out_xv, out_wr, stats):
     """Advance ``n_steps`` steps in place; write per-step outputs; stats = [max Newton iterations,
-    window moves, index of a step whose contact iteration failed or -1].
+    window moves, index of a step whose contact iteration failed or -1, Newton iterations in all].
 
     Track arrays are slot-major: state (b, nb), block matrices (b, b, nb), so that the loops over
     the blocks are contiguous; mode n sits at flat index mode_index[n] = slot * nb + block, the
@@ -353,8 +367,8 @@ def run_chunk(n_steps, dt, speed,
                 zt[q, k] = a1 * xt[q, k] + vt[q, k]
         for p in range(b):
             for k in range(nb):
-                x0t[p, k] = 0.0
-            for q in range(b):
+                x0t[p, k] = tBM[p, 0, k] * yt[0, k] + tBC[p, 0, k] * zt[0, k]
+            for q in range(1, b):
                 for k in range(nb):
                     x0t[p, k] += tBM[p, q, k] * yt[q, k] + tBC[p, q, k] * zt[q, k]
         # --- contact geometry and condensed compliance S = S_vehicle + phi^T H phi
@@ -367,8 +381,8 @@ def run_chunk(n_steps, dt, speed,
         for j in range(nc):
             for p in range(r):
                 for k in range(nb):
-                    u[j, p, k] = 0.0
-                for q in range(r):
+                    u[j, p, k] = tH[p, 0, k] * phi[j, 0, k]
+                for q in range(1, r):
                     for k in range(nb):
                         u[j, p, k] += tH[p, q, k] * phi[j, q, k]
         for j in range(nc):
@@ -393,6 +407,7 @@ def run_chunk(n_steps, dt, speed,
                 return
             if it > stats[0]:
                 stats[0] = it
+            stats[3] += it
         # --- corrections x = x0 + K_eff^-1 G P and the Newmark update of a, v
         if vehicle_active:
             for p in range(nv):
@@ -405,8 +420,8 @@ def run_chunk(n_steps, dt, speed,
                 xv[p] = acc
         for q in range(r):
             for k in range(nb):
-                g[q, k] = 0.0
-            for j in range(nc):
+                g[q, k] = phi[0, q, k] * P[0]
+            for j in range(1, nc):
                 for k in range(nb):
                     g[q, k] += phi[j, q, k] * P[j]
         for p in range(b):

@@ -129,7 +129,7 @@ class Simulator:
                                       else np.zeros(self.n_contacts), float)
         self._build_matrices()
         self.steps = 0
-        self.stats = np.array([0, 0, -1], dtype=np.int64)
+        self.stats = np.array([0, 0, -1, 0], dtype=np.int64)
         self._init_state(initial)
 
     # -- set-up ---------------------------------------------------------------------------

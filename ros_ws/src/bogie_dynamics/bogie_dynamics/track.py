@@ -33,6 +33,8 @@ import numpy as np
 
 from .config import ModelConfig
 
+BLOCK_PAD = 8   # blocks per vector chunk of the kernel's loops (8 doubles: two AVX2 registers)
+
 
 @dataclasses.dataclass(frozen=True)
 class TrackBlocks:
@@ -40,7 +42,8 @@ class TrackBlocks:
 
     Block arrays have shape (n_blocks, b, b) with b = r + 2 slots: r rail-mode slots, then the
     sleeper and the ballast coefficient. Unused slots are inert (mass 1, stiffness 1, never loaded).
-    Blocks 0..N_s-1 belong to sleeper wavenumbers k = 1..N_s; any further blocks hold free modes.
+    Blocks 0..N_s-1 belong to sleeper wavenumbers k = 1..N_s; further blocks hold free modes, then
+    inert ones up to a multiple of ``BLOCK_PAD`` (the kernel's loops over blocks in whole vectors).
     """
 
     length_m: float
@@ -117,6 +120,7 @@ def track_blocks(cfg: ModelConfig) -> TrackBlocks:
     r = max(1, int(counts[1:].max()) if ns else 1)
     free_modes = [n for n, (k, _) in enumerate(classes, start=1) if k == 0]
     nb = ns + int(np.ceil(len(free_modes) / r))
+    nb = -(-nb // BLOCK_PAD) * BLOCK_PAD    # inert blocks: no remainder loops in the kernel
     b = r + 2
     mass = np.ones((nb, b))
     stiff = np.zeros((nb, b, b))

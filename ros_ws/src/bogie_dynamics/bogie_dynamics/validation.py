@@ -56,8 +56,9 @@ def boef_deflection_m(cfg: ModelConfig, load_n: float) -> float:
 
 def static_deflection_case(offset_m: float, modes: int = 200) -> Case:
     """Test 1: Table 8.2 track without shear coupling (the Winkler model has independent
-    springs); the load midway between sleepers (offset 0) or above one (offset L_s/2)."""
-    cfg = default_config().replace(track={"shear_stiffness_n_m": 0.0}, solver={"modes": modes})
+    springs) on a 100-sleeper window; the load midway between sleepers (offset 0) or above one
+    (offset L_s/2)."""
+    cfg = default_config().replace(track={"shear_stiffness_n_m": 0.0}, solver={"modes": modes, "sleepers": 100})
     blocks = track_blocks(cfg)
     load = 1.0e5
     x = np.array([blocks.length_m / 2 + offset_m])
@@ -203,18 +204,21 @@ def main() -> int:
     print("| 5: modes (100 sleepers) | static correction | sleeper passing at 25 m/s [N] | P1 50 / 60 / 80 km/h [kN] "
           "| primary max 60 km/h [kN] |")
     print("|---:|---|---:|---:|---:|")
-    for n in (100, 200, 250, 300, 400, 800):
-        for correction in (False, True):
-            kw = {"modes": n, "static_correction": correction}
-            p1 = " / ".join(f"{thesis_scenario(kmh, **kw)['p1_n'] / 1e3:.2f}" for kmh in (50, 60, 80))
-            print(f"| {n} | {'yes' if correction else 'no'} | {sleeper_passing_amplitude_n(**kw):.1f} | {p1} | "
-                  f"{thesis_scenario(60, **kw)['primary_max_n'] / 1e3:.3f} |")
+    rows = [(f"{n}", {"modes": n, "sleepers": 100, "static_correction": correction})
+            for n in (100, 200, 250, 300, 400, 800) for correction in (False, True)]
+    default = default_config().solver
+    rows.append((f"{default.modes} on {default.sleepers} sleepers (default)", {}))
+    for label, kw in rows:
+        correction = kw.get("static_correction", default.static_correction)
+        p1 = " / ".join(f"{thesis_scenario(kmh, **kw)['p1_n'] / 1e3:.2f}" for kmh in (50, 60, 80))
+        print(f"| {label} | {'yes' if correction else 'no'} | {sleeper_passing_amplitude_n(**kw):.1f} | {p1} | "
+              f"{thesis_scenario(60, **kw)['primary_max_n'] / 1e3:.3f} |")
     print()
     print("| 5: setting (60 km/h scenario, default modes) | P1 [kN] | primary max [kN] |")
     print("|---|---:|---:|")
     for label, kw in ([(f"dt {dt:g} s", {"time_step_s": dt}) for dt in (1e-4, 5e-5, 2.5e-5, 1.25e-5)]
                       + [(f"window {n} sleepers, {3 * n} modes", {"sleepers": n, "modes": 3 * n})
-                         for n in (60, 100, 140)]):
+                         for n in (60, 62, 63, 100, 140)]):
         s = thesis_scenario(60, **kw)
         print(f"| {label} | {s['p1_n'] / 1e3:.1f} | {s['primary_max_n'] / 1e3:.3f} |")
     drift, scale = energy_drift()

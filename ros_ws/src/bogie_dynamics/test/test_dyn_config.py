@@ -112,11 +112,11 @@ def test_replace_and_simulate_from_a_path(tmp_path):
         cfg.replace(solver={"nodes": 3})
     with pytest.raises(ConfigError, match=r"sleeper_mass_kg: must be > 0"):
         cfg.replace(track={"sleeper_mass_kg": -1.0})
-    assert "  modes: 300" in default_text()
+    assert "  modes: 186" in default_text()
     bad = write(tmp_path, default_text().replace("  static_correction: true", "  static_correction: 3"))
     with pytest.raises(ConfigError, match=r"solver\.static_correction: expected true or false"):
         bd.load_config(str(bad))
-    path = write(tmp_path, default_text().replace("  modes: 300", "  modes: 60"))
+    path = write(tmp_path, default_text().replace("  modes: 186", "  modes: 60"))
     assert bd.load_config(str(path)).solver.modes == 60
     r = bd.simulate(str(path), duration=0.01, speed=10.0)
     assert r.time.shape == (100,) and r.contact_force.shape == (100, 4)

@@ -48,23 +48,24 @@ def test_4_indentation_contact_loss_then_p1_growing_with_speed():
 
 
 def test_5_default_is_converged_against_800_modes():
-    """Issue 17: at the default (300 modes with the static correction of the modes left out)
-    the sleeper-passing amplitude of the contact force (25 m/s, perfect rail) is within 2 %
-    and P1 of the thesis indentation at 50, 60, 80 km/h within 0.5 % of 800 plain modes;
-    200 plain modes (the former default) under-resolve the sleeper passing by ~30 %."""
-    reference = {"modes": 800, "static_correction": False}
+    """Issue 17: at the default (62 sleepers, 186 modes with the static correction of the
+    modes left out) the sleeper-passing amplitude of the contact force (25 m/s, perfect rail)
+    is within 2 % and P1 of the thesis indentation at 50, 60, 80 km/h within 0.5 % of 800
+    plain modes on 100 sleepers; 200 plain modes on 100 sleepers (the default before issue 17)
+    under-resolve the sleeper passing by ~30 %."""
+    reference = {"modes": 800, "sleepers": 100, "static_correction": False}
     sp_ref = val.sleeper_passing_amplitude_n(**reference)
     assert val.sleeper_passing_amplitude_n() == pytest.approx(sp_ref, rel=0.02)
-    assert val.sleeper_passing_amplitude_n(modes=200, static_correction=False) < 0.8 * sp_ref
+    assert val.sleeper_passing_amplitude_n(modes=200, sleepers=100, static_correction=False) < 0.8 * sp_ref
     for kmh in (50, 60, 80):
         p1 = val.thesis_scenario(kmh)["p1_n"]
         assert p1 == pytest.approx(val.thesis_scenario(kmh, **reference)["p1_n"], rel=0.005)
 
 
 def test_5_convergence_in_modes():
-    """P1 converges with the modal density: successive changes shrink and 200 -> 300 modes
-    changes P1 by < 1.5 %; the primary force is converged already at 100 modes (< 0.5 %)."""
-    values = {n: val.thesis_scenario(60, modes=n) for n in (50, 100, 200, 300)}
+    """P1 converges with the modal density (100 sleepers): successive changes shrink and 200 ->
+    300 modes changes P1 by < 1.5 %; the primary force is converged already at 100 modes (< 0.5 %)."""
+    values = {n: val.thesis_scenario(60, modes=n, sleepers=100) for n in (50, 100, 200, 300)}
     p1 = {n: v["p1_n"] for n, v in values.items()}
     steps = [abs(p1[b] - p1[a]) for a, b in ((50, 100), (100, 200), (200, 300))]
     assert steps[0] > steps[1] > steps[2]
@@ -83,7 +84,7 @@ def test_5_convergence_in_time_step():
 def test_5_convergence_in_window_length():
     """Window length at the default modal density (3 modes per sleeper bay)."""
     ref = val.thesis_scenario(60, sleepers=140, modes=420)
-    for ns in (60, 100):
+    for ns in (60, 62, 100):
         s = val.thesis_scenario(60, sleepers=ns, modes=3 * ns)
         assert s["p1_n"] == pytest.approx(ref["p1_n"], rel=0.01)
         assert s["primary_max_n"] == pytest.approx(ref["primary_max_n"], rel=1e-3)

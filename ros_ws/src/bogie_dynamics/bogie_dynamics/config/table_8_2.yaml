@@ -35,9 +35,9 @@ contact:
   hertz_coefficient_n_m1_5: 87.0e9
 solver:
   time_step_s: 1.0e-4
-  modes: 300                            # 3 per sleeper bay: sleeper passing and P1 converged (README, validation)
+  modes: 186                            # 3 per sleeper bay: sleeper passing and P1 converged (README, validation)
   static_correction: true               # the modes left out as a static correction (mode acceleration)
-  sleepers: 100
+  sleepers: 62                          # even: the wheels sit mid-bay as on any even window; 34.3 m (README)
   newton_tolerance_m: 1.0e-12
   newton_max_iterations: 50
 gravity_m_s2: 9.81
