@@ -19,7 +19,10 @@ strings as ``str``, nested messages as :class:`Message` objects.
 """
 from __future__ import annotations
 
+import functools
+import keyword
 import struct
+from types import SimpleNamespace
 from typing import Callable
 
 import numpy as np
@@ -40,11 +43,8 @@ class CdrError(ValueError):
     """A definition that cannot be parsed, or a payload that does not fit its definition."""
 
 
-class Message:
+class Message(SimpleNamespace):
     """A decoded message: its fields as attributes (``repr`` lists them)."""
-
-    def __init__(self, fields: dict):
-        self.__dict__.update(fields)
 
     def __repr__(self) -> str:
         return f"Message({', '.join(f'{k}={v!r}' for k, v in self.__dict__.items())})"
@@ -114,88 +114,170 @@ def _compile(type_name: str, sections: dict, order: str, seen=()) -> list:
     return plan
 
 
-def _align(pos: int, size: int) -> int:
-    rel = pos - _ENCAPSULATION
-    return pos + (-rel % size)
+class _Source:
+    """Python source of a decoding function, built field by field from a plan.
 
+    Each field becomes a few straight lines over the local ``pos``; the constants (bound
+    ``unpack_from`` of each ``struct``, numpy dtypes) are in ``names``. Alignment is
+    counted from the end of the 4-byte encapsulation header. Where the alignment of
+    ``pos`` is known when the code is generated (``modulus``, ``remainder``: ``pos - 4``
+    modulo ``modulus``; after a string nothing is known) the padding is a constant, and
+    consecutive scalars are read by one ``struct`` (with ``x`` pad bytes) at once;
+    elsewhere ``pos += (4 - pos) % size`` aligns at run time."""
 
-class _Reader:
-    """Walks one payload; ``u32`` is the byte order's uint32."""
+    def __init__(self, order: str):
+        self.order = order
+        self.lines: list[str] = []
+        self.names: dict = {"Message": Message, "CdrError": CdrError, "frombuffer": np.frombuffer,
+                            "u32": struct.Struct(order + "I").unpack_from}
+        self.count = 0
+        self.modulus, self.remainder = 8, 0
+        self.pending: list[tuple[str, str]] = []      # (struct format with its pad bytes, variable)
 
-    __slots__ = ("data", "u32")
+    def var(self, stem: str) -> str:
+        self.count += 1
+        return f"{stem}{self.count}"
 
-    def __init__(self, data, order):
-        self.data, self.u32 = data, struct.Struct(order + "I")
+    def const(self, value) -> str:
+        name = self.var("k")
+        self.names[name] = value
+        return name
 
-    def count(self, pos, size):
-        pos = _align(pos, 4)
-        (n,) = self.u32.unpack_from(self.data, pos)
-        pos += 4
-        if n * size > len(self.data) - pos:
-            raise CdrError(f"a sequence of {n} elements does not fit")
-        return n, pos
+    def emit(self, indent: int, *lines: str) -> None:
+        self.lines.extend("    " * indent + line for line in lines)
 
-    def string(self, pos):
-        n, pos = self.count(pos, 1)
-        if n == 0:
-            return "", pos
-        return bytes(self.data[pos:pos + n - 1]).decode("utf-8"), pos + n
+    def unknown(self) -> None:
+        self.modulus, self.remainder = 1, 0
 
-    def walk(self, plan, pos):
-        out = {}
+    def advance(self, size: int) -> None:
+        self.remainder = (self.remainder + size) % self.modulus
+
+    def flush(self, indent: int) -> None:
+        """Read the scalars gathered so far with one struct."""
+        if not self.pending:
+            return
+        layout = struct.Struct(self.order + "".join(f for f, _ in self.pending))
+        targets = "".join(f"{v}, " for _, v in self.pending)
+        self.emit(indent, f"{targets}= {self.const(layout.unpack_from)}(data, pos)", f"pos += {layout.size}")
+        self.pending = []
+
+    def align(self, indent: int, size: int) -> None:
+        """Align ``pos`` to ``size`` (a power of two): a constant pad, or at run time."""
+        if size <= self.modulus:
+            pad = -self.remainder % size
+            if pad:
+                self.flush(indent)
+                self.emit(indent, f"pos += {pad}")
+                self.advance(pad)
+            return
+        self.flush(indent)
+        self.emit(indent, f"pos += (4 - pos) % {size}")
+        self.modulus, self.remainder = size, 0
+
+    def scalar(self, indent: int, target: str, code: str, size: int) -> None:
+        if size > self.modulus:
+            self.align(indent, size)
+        pad = -self.remainder % size
+        self.pending.append(("x" * pad + code, target))
+        self.advance(pad + size)
+
+    def length(self, indent: int, target: str, element_size: int | None) -> None:
+        """``target`` = a uint32 count; with ``element_size`` the elements must fit."""
+        self.align(indent, 4)
+        self.flush(indent)
+        self.emit(indent, f"{target}, = u32(data, pos)", "pos += 4")
+        self.advance(4)
+        if element_size is not None:
+            self.emit(indent, f"if {target} * {element_size} > end - pos:",
+                      f"    raise CdrError(f'{{{target}}} elements of {element_size} bytes do not fit')")
+
+    def string(self, indent: int, target: str) -> None:
+        n = self.var("n")
+        self.length(indent, n, 1)
+        self.emit(indent, f"{target} = str(data[pos:pos + {n} - 1], 'utf-8') if {n} else ''", f"pos += {n}")
+        self.unknown()
+
+    def message(self, plan: list, indent: int) -> str:
+        """Lines decoding a message of ``plan`` at ``pos``; returns the expression of the result
+        (its scalars may still be pending: :meth:`flush` before using it)."""
+        fields = []
         for name, kind, spec, length in plan:
+            value = self.var("v")
             if kind == "prim":
                 unpack, dtype, size = spec
                 if length is None:
-                    pos = _align(pos, size)
-                    (out[name],) = unpack.unpack_from(self.data, pos)
-                    pos += size
-                    continue
-                n, pos = self.count(pos, size) if length < 0 else (length, pos)
-                pos = _align(pos, size) if n else pos
-                out[name] = np.frombuffer(self.data, dtype, n, pos)
-                pos += n * size
-            elif kind == "string":
-                if length is None:
-                    out[name], pos = self.string(pos)
-                    continue
-                n, pos = self.count(pos, 4) if length < 0 else (length, pos)
-                values = []
-                for _ in range(n):
-                    value, pos = self.string(pos)
-                    values.append(value)
-                out[name] = values
+                    self.scalar(indent, value, unpack.format[1:], size)
+                else:
+                    n = self.var("n")
+                    if length < 0:
+                        self.length(indent, n, None)
+                    else:
+                        self.flush(indent)
+                        self.emit(indent, f"{n} = {length}")
+                    if size > 1 and (size > self.modulus or -self.remainder % size):
+                        self.emit(indent, f"if {n}:")
+                        self.emit(indent + 1, f"pos += (4 - pos) % {size}")
+                    self.emit(indent, f"{value} = frombuffer(data, {self.const(dtype)}, {n}, pos)",
+                              f"pos += {n} * {size}")
+                    self.modulus, self.remainder = min(4, size), 0   # aligned to size, or no element
+            elif length is None and kind == "string":
+                self.string(indent, value)
+            elif length is None:
+                value = self.message(spec, indent)
             else:
-                if length is None:
-                    out[name], pos = self.walk_message(spec, pos)
-                    continue
-                n, pos = self.count(pos, 1) if length < 0 else (length, pos)
-                values = []
-                for _ in range(n):
-                    value, pos = self.walk_message(spec, pos)
-                    values.append(value)
-                out[name] = values
-        return out, pos
+                n = self.var("n")
+                if length < 0:
+                    self.length(indent, n, 4 if kind == "string" else 1)
+                else:
+                    self.flush(indent)
+                    self.emit(indent, f"{n} = {length}")
+                item = self.var("w")
+                self.emit(indent, f"{value} = []", f"for _ in range({n}):")
+                self.unknown()                  # the second element starts anywhere
+                if kind == "string":
+                    self.string(indent + 1, item)
+                else:
+                    expression = self.message(spec, indent + 1)
+                    self.flush(indent + 1)
+                    self.emit(indent + 1, f"{item} = {expression}")
+                self.emit(indent + 1, f"{value}.append({item})")
+                self.unknown()
+            fields.append((name, value))
+        if any(keyword.iskeyword(name) for name, _ in fields):
+            return f"Message(**{{{', '.join(f'{name!r}: {value}' for name, value in fields)}}})"
+        return f"Message({', '.join(f'{name}={value}' for name, value in fields)})"
 
-    def walk_message(self, plan, pos):
-        fields, pos = self.walk(plan, pos)
-        return Message(fields), pos
+    def function(self, plan: list):
+        """The function ``decode(data) -> Message`` of a root message's plan."""
+        result = self.message(plan, 1)
+        self.flush(1)
+        text = "\n".join(["def decode(data):", "    end = len(data)", "    pos = 4", *self.lines,
+                          f"    return {result}"])
+        exec(compile(text, "<cdr decoder>", "exec"), self.names)   # noqa: S102 (source built above)
+        return self.names["decode"]
 
 
+@functools.lru_cache(maxsize=64)
 def decoder_for(definition: str, type_name: str) -> Callable[[bytes], Message]:
     """A function decoding a CDR payload of ``type_name`` (whose complete ``ros2msg``
     ``definition`` is given) into a :class:`Message`; raises :class:`CdrError` for a
-    payload that is cut short, of another encapsulation, or inconsistent."""
-    sections = parse_definition(definition, type_name)
-    plans = {byte: _compile(_short(type_name), sections, order) for byte, order in _BYTE_ORDER.items()}
+    payload that is cut short, of another encapsulation, or inconsistent.
 
-    def decode(data: bytes) -> Message:
-        if len(data) < _ENCAPSULATION or data[0] != 0 or data[1] not in plans:
+    The decoding itself is a Python function generated for the type (one straight line
+    per field, as rosbags does for its deserializers): a force block decodes in a few
+    microseconds, where walking the plan field by field took several times that. Made
+    once per (definition, type) in a process (the files of a bag, the bags of a fleet
+    share it)."""
+    sections = parse_definition(definition, type_name)
+    decoders = {byte: _Source(order).function(_compile(_short(type_name), sections, order))
+                for byte, order in _BYTE_ORDER.items()}
+
+    def decode(data) -> Message:
+        if len(data) < _ENCAPSULATION or data[0] != 0 or data[1] not in decoders:
             raise CdrError(f"{type_name}: not a plain CDR payload (encapsulation {bytes(data[:2]).hex() or 'none'})")
         try:
-            message, _ = _Reader(data, _BYTE_ORDER[data[1]]).walk_message(plans[data[1]], _ENCAPSULATION)
+            return decoders[data[1]](data)
         except (struct.error, ValueError) as exc:
             raise CdrError(f"{type_name}: payload of {len(data)} bytes cut short or corrupt ({exc})") from None
-        return message
 
     return decode

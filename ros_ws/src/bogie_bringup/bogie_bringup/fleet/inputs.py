@@ -20,9 +20,8 @@ from dataclasses import dataclass
 from datetime import datetime, timezone
 from pathlib import Path
 
-import yaml
-
-from bogie_common.bag_reading import IDENTITY_RECORD, METADATA_FILE, RecordingError, bag_files, read_messages
+from bogie_common.bag_reading import (IDENTITY_RECORD, METADATA_FILE, RecordingError, bag_files, bag_information,
+                                      read_messages, read_metadata)
 
 IDENTITY_KEYS = ("vehicle", "bogie", "table_digest")
 FORCE_TOPIC = "/bogie/forces"
@@ -144,32 +143,15 @@ def bag_digest(bag: str) -> str:
 
 
 def recorded_identity(bag: str) -> dict:
-    """``vehicle``, ``bogie``, ``table_digest`` as the recorder stored them ({} if not)."""
-    metadata = os.path.join(bag, METADATA_FILE) if os.path.isdir(bag) else None
-    if metadata and os.path.isfile(metadata):
-        try:
-            with open(metadata, encoding="utf-8") as stream:
-                custom = (yaml.safe_load(stream) or {}).get("rosbag2_bagfile_information", {}).get("custom_data")
-        except (OSError, yaml.YAMLError, AttributeError):
-            custom = None
-        if isinstance(custom, dict) and any(k in custom for k in IDENTITY_KEYS):
-            return {k: str(custom[k]) for k in IDENTITY_KEYS if k in custom}
-    return _metadata_record(bag_files(bag)[0])
-
-
-def _metadata_record(path: str) -> dict:
-    """The ``bogie_fleet`` MCAP metadata record of a file ({} if it has none or is unreadable)."""
-    from mcap.records import Metadata
-    from mcap.stream_reader import StreamReader
-
+    """``vehicle``, ``bogie``, ``table_digest`` as the recorder stored them ({} if not): from
+    ``metadata.yaml``'s custom data, else from the first file's ``bogie_fleet`` record."""
     try:
-        with open(path, "rb") as stream:
-            for record in StreamReader(stream, skip_magic=False).records:
-                if isinstance(record, Metadata) and record.name == IDENTITY_RECORD:
-                    return dict(record.metadata)
-    except Exception:       # a damaged file: the count task reports it
-        return {}
-    return {}
+        custom = (bag_information(bag) or {}).get("custom_data") if os.path.isdir(bag) else None
+    except RecordingError:      # an unreadable metadata.yaml: the count task reports it
+        custom = None
+    if isinstance(custom, dict) and any(k in custom for k in IDENTITY_KEYS):
+        return {k: str(custom[k]) for k in IDENTITY_KEYS if k in custom}
+    return read_metadata(bag_files(bag)[0], IDENTITY_RECORD) or {}
 
 
 def identify(listed: Listed) -> BagIdentity:
