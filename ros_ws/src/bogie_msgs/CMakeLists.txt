@@ -7,6 +7,7 @@ find_package(std_msgs REQUIRED)
 
 rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/ForceBlock.msg"
+  "msg/ContactForceBlock.msg"
   "msg/StressBlock.msg"
   "msg/FatigueState.msg"
   "srv/GetFatigueState.srv"

@@ -1,8 +1,9 @@
 # The default scenario of `bogie run`: the Table 8.2 Class 5M vehicle at 80 km/h on a random
 # FRA class 4 track for 30 s of travel, simulated live (paced to wall-clock time), through stress and
-# fatigue; the suspension forces, the fatigue state and /diagnostics recorded in full to bags/
-# (about 19 GB per 24 h; the stresses are not recorded: a replay or `bogie life` of the recorded
-# forces recomputes them exactly), split every 256 MiB, the oldest files deleted above 32 GiB.
+# fatigue; the suspension and contact forces, the fatigue state and /diagnostics recorded in
+# full to bags/ (28 GB per 24 h, README "What is recorded"; the stresses are not
+# recorded: a replay or `bogie life` of the recorded forces recomputes them exactly), split
+# every 256 MiB, the oldest files deleted above 32 GiB.
 # A standard ROS 2 parameter file: the same file serves `bogie run --config` (one process),
 # each node's entry point (`stress_node --ros-args --params-file default.yaml`) and the launch
 # files. Sections are keyed /**/<node name>: they apply to the node in any namespace.
@@ -47,7 +48,7 @@
   ros__parameters:
     output_dir: bags
     bag_name: ""                    # "" = bogie_<UTC date-time>
-    pattern: ".*/bogie/(forces|fatigue_state)"   # /bogie/... and /<namespace>/bogie/...
+    pattern: ".*/bogie/(forces|contact_forces|fatigue_state)"   # /bogie/... and /<ns>/bogie/...
     topics: ["/diagnostics"]
     split_size_bytes: 268435456     # 256 MiB per file (bounds the recorder's memory, see README)
     max_total_bytes: 34359738368    # 32 GiB for all bags in output_dir; oldest closed files go first

@@ -7,7 +7,7 @@ leading and the trailing bogie apart without remapping a topic. ``/diagnostics``
 ``/clock`` stay absolute: one of each per graph, as ROS tools expect. ROS-free (plain names).
 """
 FORCES = "bogie/forces"                  # bogie_msgs/ForceBlock: suspension forces
-CONTACT_FORCES = "bogie/contact_forces"  # bogie_msgs/ForceBlock: wheel-rail contact forces
+CONTACT_FORCES = "bogie/contact_forces"  # bogie_msgs/ContactForceBlock: wheel-rail contact forces
 STRESS = "bogie/stress"                  # bogie_msgs/StressBlock: hotspot stresses
 FATIGUE_STATE = "bogie/fatigue_state"    # bogie_msgs/FatigueState
 DIAGNOSTICS = "/diagnostics"             # diagnostic_msgs/DiagnosticArray, every node

@@ -1,6 +1,7 @@
-"""dynamics_node: publishes the simulated suspension forces of one bogie on bogie/forces and the
-wheel-rail contact forces on bogie/contact_forces (bogie_msgs/ForceBlock; relative names, so
-/bogie/... in the root namespace and /<ns>/bogie/... in a bogie's namespace), block by block.
+"""dynamics_node: publishes the simulated suspension forces of one bogie on bogie/forces
+(bogie_msgs/ForceBlock) and the wheel-rail contact forces on bogie/contact_forces
+(bogie_msgs/ContactForceBlock: float32 whole newtons), block by block; relative names, so
+/bogie/... in the root namespace and /<ns>/bogie/... in a bogie's namespace.
 
 Parameters (``DynamicsNode.PARAMETERS``, read-only, described): config_file ('' = Table 8.2),
 speed_m_s, irregularities / right_irregularities (YAML list or YAML file path; '' = perfect
@@ -30,11 +31,12 @@ from bogie_common.parameters import ParameterSpec
 from bogie_common.qos import BLOCK_QOS
 from bogie_common.stream_integrity import BlockId
 from bogie_common.timers import steady_timer
+from bogie_msgs.msg import ContactForceBlock as ContactForceBlockMsg
 from bogie_msgs.msg import ForceBlock as ForceBlockMsg
 
 from .errors import DynamicsInputError
 from .force_source import SimulatedForceSource, parse_irregularities
-from .ros_blocks import ASAP_BLOCKS_PER_TICK, ASAP_TICK_S, finish, stamp, to_msg
+from .ros_blocks import ASAP_BLOCKS_PER_TICK, ASAP_TICK_S, finish, stamp, to_contact_msg, to_msg
 
 
 class DynamicsNode(Node):
@@ -79,7 +81,7 @@ class DynamicsNode(Node):
         force_topics = [topics.FORCES] if len(self.bogies) == 1 else [f"{b}/{topics.FORCES}" for b in self.bogies]
         self.pubs_forces = [self.create_publisher(ForceBlockMsg, name, BLOCK_QOS) for name in force_topics]
         self.pub_forces = self.pubs_forces[0]
-        self.pub_contact = self.create_publisher(ForceBlockMsg, topics.CONTACT_FORCES, BLOCK_QOS)
+        self.pub_contact = self.create_publisher(ContactForceBlockMsg, topics.CONTACT_FORCES, BLOCK_QOS)
         self.pub_clock = self.create_publisher(Clock, topics.CLOCK, 10) if publish_clock else None
         self._report = Diagnostics(self)
         self.sequence = 0  # = blocks_published (docs/conventions.md counters)
@@ -128,7 +130,7 @@ class DynamicsNode(Node):
         block_id = BlockId(self.get_fully_qualified_name(), self.run_id, self.sequence)
         for publisher, forces in zip(self.pubs_forces, blocks):
             publisher.publish(to_msg(forces, block_id))
-        self.pub_contact.publish(to_msg(contact, block_id))
+        self.pub_contact.publish(to_contact_msg(contact, block_id))
         self.sequence += 1
         if self.pub_clock is not None:
             self.pub_clock.publish(Clock(clock=stamp(self.source.time_s)))

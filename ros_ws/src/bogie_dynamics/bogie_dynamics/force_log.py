@@ -27,6 +27,9 @@ from .errors import ForceLogError
 FORCE_CHANNELS = ("primary_front_left", "primary_rear_left", "secondary_left",
                   "primary_front_right", "primary_rear_right", "secondary_right")
 CONTACT_CHANNELS = ("contact_w1", "contact_w2", "contact_w3", "contact_w4")
+#: Resolution of the published wheel-rail contact forces [N]: bogie_msgs/ContactForceBlock
+#: carries them as float32 whole newtons (its definition says why that is enough).
+CONTACT_RESOLUTION_N = 1.0
 TIME_UNITS = {"s": 1.0, "ms": 1e-3}
 FORCE_UNITS = {"N": 1.0, "kN": 1e3, "MN": 1e6}
 FORCE_TOPIC = "/bogie/forces"
@@ -53,6 +56,14 @@ class ForceBlock:
     @property
     def n_samples(self) -> int:
         return self.data_n.shape[0]
+
+
+def contact_samples(data_n: np.ndarray) -> np.ndarray:
+    """Contact forces [N] as published: rounded to CONTACT_RESOLUTION_N, as float32 (exact:
+    whole newtons up to 2^24 N). Rounding keeps the recording small, the low mantissa bits
+    of a float being noise that no compressor shrinks."""
+    steps = np.rint(np.asarray(data_n, dtype=np.float64) / CONTACT_RESOLUTION_N)
+    return (steps * CONTACT_RESOLUTION_N).astype(np.float32)
 
 
 def map_channels(names: Sequence[str], mapping: Mapping[str, str] | None, allowed: Sequence[str] | None,

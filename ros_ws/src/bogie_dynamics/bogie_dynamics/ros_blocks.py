@@ -1,14 +1,18 @@
-"""Conversion of library ForceBlocks to bogie_msgs/ForceBlock and the end of a finite run,
+"""Conversion of library ForceBlocks to bogie_msgs/ForceBlock (suspension forces) and
+bogie_msgs/ContactForceBlock (wheel-rail contact forces), and the end of a finite run,
 shared by the two source nodes (imports ROS message types; the library modules never do)."""
 from __future__ import annotations
 
+import array
 import math
 
+import numpy as np
+from bogie_msgs.msg import ContactForceBlock as ContactForceBlockMsg
 from bogie_msgs.msg import ForceBlock as ForceBlockMsg
 from bogie_common.stream_integrity import BlockId
 from builtin_interfaces.msg import Time
 
-from .force_log import ForceBlock
+from .force_log import ForceBlock, contact_samples
 
 
 # As-fast-as-possible mode of the sources: a timer tick every ASAP_TICK_S [s] publishes up
@@ -28,15 +32,29 @@ def stamp(t_s: float) -> Time:
 
 
 def to_msg(block: ForceBlock, block_id: BlockId, frame_id: str | None = None) -> ForceBlockMsg:
-    """The message of ``block`` with the stream identity ``block_id``."""
-    msg = ForceBlockMsg()
+    """The suspension force message of ``block`` (float64, as computed) with the stream
+    identity ``block_id``."""
+    msg = _with_block_fields(ForceBlockMsg(), block, block_id, frame_id)
+    msg.data_n = array.array("d", np.ascontiguousarray(block.data_n, dtype=np.float64).tobytes())
+    return msg
+
+
+def to_contact_msg(block: ForceBlock, block_id: BlockId) -> ContactForceBlockMsg:
+    """The contact force message of ``block``: samples in whole newtons, float32
+    (``force_log.contact_samples``)."""
+    msg = _with_block_fields(ContactForceBlockMsg(), block, block_id, None)
+    msg.data_n = array.array("f", contact_samples(block.data_n).tobytes())
+    return msg
+
+
+def _with_block_fields(msg, block: ForceBlock, block_id: BlockId, frame_id: str | None):
+    """``msg`` with every field of ``block`` but its samples."""
     msg.header.stamp = stamp(block.stamp_s)
     msg.header.frame_id = frame_id if frame_id is not None else block.frame_id
     msg.source_name, msg.run_id, msg.sequence = block_id
     msg.sample_period_s = float(block.sample_period_s)
     msg.n_samples = block.n_samples
     msg.channel_names = list(block.channel_names)
-    msg.data_n = block.data_n.astype(float).ravel().tolist()
     msg.speed_m_s = float(block.speed_m_s)
     msg.distance_m = float(block.distance_m)
     return msg

@@ -19,13 +19,14 @@ def params(**values):
 
 
 def spin_collect(ctx, node, topics, until, timeout=20.0):
-    from bogie_msgs.msg import ForceBlock
+    from bogie_msgs.msg import ContactForceBlock, ForceBlock
     from rosgraph_msgs.msg import Clock
 
     listener = rclpy.create_node("listener", context=ctx)
     got = {t: [] for t in topics}
+    types = {"/clock": Clock, "/bogie/contact_forces": ContactForceBlock}
     for t in topics:
-        listener.create_subscription(Clock if t == "/clock" else ForceBlock, t, got[t].append, 1000)
+        listener.create_subscription(types.get(t, ForceBlock), t, got[t].append, 1000)
     ex = SingleThreadedExecutor(context=ctx)
     ex.add_node(node)
     ex.add_node(listener)
@@ -78,6 +79,13 @@ def test_dynamics_node_right_rail_and_impact(ros_context):
                        lambda g: len(g["/bogie/contact_forces"]) >= 4 and node.finished)
     contact = np.concatenate([np.reshape(m.data_n, (m.n_samples, 4)) for m in got["/bogie/contact_forces"]])
     assert contact[:, 0].min() == 0.0 and contact[:, 0].max() > 3e5   # loss of contact, then P1
+    # Contact forces travel as float32 whole newtons: within 0.5 N of the float64 model.
+    from bogie_dynamics.force_source import SimulatedForceSource, parse_irregularities
+    model = SimulatedForceSource(None, 15.0, parse_irregularities(
+        "[{type: indentation, position_m: 0.5, length_m: 0.15, depth_m: 0.006}]", 0))
+    exact = np.vstack([model.advance(200)[1].data_n for _ in range(4)])
+    assert got["/bogie/contact_forces"][0].data_n.typecode == "f"
+    assert np.array_equal(contact, np.rint(contact)) and np.abs(contact - exact).max() <= 0.5
     forces = np.concatenate([np.reshape(m.data_n, (m.n_samples, 6)) for m in got["/bogie/forces"]])
     assert not np.allclose(forces[:, 0], forces[:, 3])                # the right rail differs
 

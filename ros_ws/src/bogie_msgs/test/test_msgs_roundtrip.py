@@ -18,14 +18,14 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy, HistoryPolicy  # noqa: E402
 from rclpy.serialization import deserialize_message, serialize_message  # noqa: E402
 
 from bogie_common.testing import spin_until  # noqa: E402
-from bogie_msgs.msg import FatigueState, ForceBlock, StressBlock  # noqa: E402
+from bogie_msgs.msg import ContactForceBlock, FatigueState, ForceBlock, StressBlock  # noqa: E402
 from bogie_msgs.srv import GetFatigueState, ResetFatigue  # noqa: E402
 
 RNG = np.random.default_rng(20261214)
 
 
-def force_block(n_samples: int, n_channels: int) -> ForceBlock:
-    msg = ForceBlock()
+def force_block(n_samples: int, n_channels: int, message_type=ForceBlock):
+    msg = message_type()
     msg.header.stamp.sec = 1_765_000_000
     msg.header.stamp.nanosec = 123_456_789
     msg.header.frame_id = "leading_bogie"
@@ -84,6 +84,7 @@ def fatigue_state(n_hotspots: int = 4) -> FatigueState:
 MESSAGES = {
     "ForceBlock": lambda: force_block(10, 6),
     "ForceBlock 10000x20": lambda: force_block(10_000, 20),
+    "ContactForceBlock": lambda: force_block(1000, 4, ContactForceBlock),
     "StressBlock": stress_block,
     "FatigueState": fatigue_state,
 }
