@@ -385,7 +385,7 @@ def stage_costs(params: Path, log: Path, n_blocks: int = 30) -> list[tuple[str, 
     from bogie_common.stream_integrity import BlockId
     from bogie_dynamics.ros_blocks import to_msg
     from bogie_fatigue.fatigue_node import FatigueNode
-    from bogie_msgs.msg import FatigueState
+    from bogie_msgs.msg import FatigueState, StressBlock
     from bogie_stress.stress_node import StressNode
     from rclpy.context import Context
     from rclpy.serialization import deserialize_message, serialize_message
@@ -404,14 +404,26 @@ def stage_costs(params: Path, log: Path, n_blocks: int = 30) -> list[tuple[str, 
         for block in blocks[1:]:
             stress._on_forces(block)
         t1 = time.perf_counter()
+        fatigue._publish_state_if_due = lambda: None   # the state after each block, timed on its own
+        state_s = 0.0
         for block in out[1:]:
             fatigue._on_stress(block)
+            t = time.perf_counter()
+            state = fatigue.state_message()
+            state_s += time.perf_counter() - t
         t2 = time.perf_counter()
         serialized = [serialize_message(m) for m in out[1:]]
         t3 = time.perf_counter()
-        for _ in range(n_blocks):
-            state = fatigue.state_message()
-        t4 = time.perf_counter()
+        for wire in serialized:
+            deserialize_message(wire, StressBlock)
+        t3a = time.perf_counter()
+        for block in out[1:]:   # what the 2,000 identity strings of a block cost on the wire
+            block.points, block.labels = [], []
+        bare = [serialize_message(m) for m in out[1:]]
+        t3b = time.perf_counter()
+        for wire in bare:
+            deserialize_message(wire, StressBlock)
+        t3c = time.perf_counter()
         for _ in range(n_blocks):
             wire = serialize_message(state)
         t5 = time.perf_counter()
@@ -419,10 +431,13 @@ def stage_costs(params: Path, log: Path, n_blocks: int = 30) -> list[tuple[str, 
             deserialize_message(wire, FatigueState)
         t6 = time.perf_counter()
         costs = [("stress_node: superpose + StressBlock", (t1 - t0) / n_blocks),
-                 ("fatigue_node: rainflow + Miner (accept)", (t2 - t1) / n_blocks),
+                 ("fatigue_node: rainflow + Miner (accept)", (t2 - t1 - state_s) / n_blocks),
                  (f"StressBlock serialize ({len(serialized[0]) / 1e6:.2f} MB)", (t3 - t2) / n_blocks),
-                 ("fatigue_node: FatigueState message", (t4 - t3) / n_blocks),
-                 (f"FatigueState serialize ({len(wire) / 1e3:.0f} kB)", (t5 - t4) / n_blocks),
+                 ("StressBlock deserialize", (t3a - t3) / n_blocks),
+                 ("  the same without points and labels: serialize", (t3b - t3a) / n_blocks),
+                 ("  ... and deserialize", (t3c - t3b) / n_blocks),
+                 ("fatigue_node: FatigueState message (after each block)", state_s / n_blocks),
+                 (f"FatigueState serialize ({len(wire) / 1e3:.0f} kB)", (t5 - t3c) / n_blocks),
                  ("FatigueState deserialize (observer)", (t6 - t5) / n_blocks)]
         stress.destroy_node()
         fatigue.destroy_node()

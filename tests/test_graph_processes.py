@@ -15,6 +15,7 @@ import time
 
 import numpy as np
 import pytest
+import yaml
 
 from bogie_common.testing import COLD_START_S
 
@@ -142,3 +143,60 @@ def test_bogie_run_processes_finishes_like_one_process_with_the_same_damage(ros_
                     overrides={"recorder_node": {"bag_name": "one"}})
     assert_same_damage(one, separate)
     assert one.distance_m == pytest.approx(separate.distance_m, rel=1e-12)
+
+
+def _node_processes_of(config) -> list[int]:
+    """Pids of the live ``node_process`` processes started with ``config`` (from /proc)."""
+    pids = []
+    for entry in os.listdir("/proc"):
+        try:
+            with open(f"/proc/{entry}/cmdline", "rb") as f:
+                args = f.read().split(b"\0")
+            with open(f"/proc/{entry}/stat", "rb") as f:
+                zombie = f.read().rsplit(b")", 1)[1].split()[0] == b"Z"
+        except (OSError, IndexError):
+            continue
+        if not zombie and b"bogie_bringup.node_process" in args and str(config).encode() in args:
+            pids.append(int(entry))
+    return pids
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not os.path.isdir("/proc/self"), reason="needs Linux /proc")
+def test_no_node_process_outlives_a_killed_runner(ros_domain_id, tmp_path, make_config):
+    """``bogie run --processes`` killed with SIGKILL mid-run (no clean-up of its own): every
+    node process ends by itself (node_process.end_with_parent: SIGTERM on the parent's
+    death), and the fatigue node's checkpoint holds at least what it held at the kill."""
+    import signal
+    import sys
+
+    from bogie_fatigue import checkpoint
+
+    saved = tmp_path / "fatigue.ckpt"
+    config = make_config(tmp_path / "long.yaml", source_params={"duration_s": 600.0, "pacing": "wall_clock"})
+    doc = yaml.safe_load(config.read_text())
+    doc["fatigue_node"]["ros__parameters"]["checkpoint"] = {"path": str(saved), "every_blocks": 1, "interval_s": 0.0}
+    config.write_text(yaml.safe_dump(doc, sort_keys=False))
+    command = [sys.executable, "-m", "bogie_bringup.cli", "run", "--processes", "--config", str(config), "--json"]
+    runner = subprocess.Popen(command, env=dict(os.environ, ROS_DOMAIN_ID=str(ros_domain_id)),
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        deadline = time.monotonic() + COLD_START_S
+        while checkpoint.blocks_accepted(saved) < 3:
+            assert runner.poll() is None and time.monotonic() < deadline, "the graph did not get going"
+            time.sleep(0.1)
+        nodes = _node_processes_of(config)
+        assert len(nodes) == 3, nodes   # dynamics, stress, fatigue
+        at_kill = checkpoint.blocks_accepted(saved)
+        runner.send_signal(signal.SIGKILL)
+        runner.wait(timeout=10)
+        deadline = time.monotonic() + 30.0
+        while _node_processes_of(config) and time.monotonic() < deadline:
+            time.sleep(0.1)
+        assert _node_processes_of(config) == [], "node processes outlived the runner"
+        assert checkpoint.blocks_accepted(saved) >= at_kill
+    finally:
+        if runner.poll() is None:
+            runner.kill()
+        for pid in _node_processes_of(config):
+            os.kill(pid, 9)

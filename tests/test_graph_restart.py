@@ -1,6 +1,6 @@
 """A restarted graph loses no damage and counts nothing twice (issue 16).
 
-``bogie run`` (replay -> stress -> fatigue, with a checkpoint) is killed with SIGKILL at a
+``bogie run --one-process`` (replay -> stress -> fatigue, with a checkpoint) is killed with SIGKILL at a
 random moment of its run, ten times, and started again each time on the same recorded
 input; then it runs to the end. Every start replays the bag from its first block, with the
 blocks' recorded stream identity: what the checkpoint already holds is refused as repeats,
@@ -71,7 +71,8 @@ def test_ten_kills_and_restarts_give_the_damage_of_one_uninterrupted_run(ros_dom
     reference = life(bag, config)
     assert reference.blocks_accepted == N_BLOCKS and max(reference.damage_with_residue) > 0
     env = dict(os.environ, ROS_DOMAIN_ID=str(ros_domain_id))
-    command = [sys.executable, "-m", "bogie_bringup.cli", "run", "--config", str(config), "--json", "--timeout", "120"]
+    command = [sys.executable, "-m", "bogie_bringup.cli", "run", "--one-process", "--config", str(config), "--json",
+               "--timeout", "120"]
     rng = np.random.default_rng(16)
     kills = []
     for _ in range(RESTARTS):

@@ -16,11 +16,17 @@ companion (``GraphCompanion``) that
   way (the in-process flow gate, across processes), and keeps the finished source's process
   up until the runner ends the run (its last blocks stay deliverable).
 
+The process asks Linux for SIGTERM when its parent ends (``end_with_parent``), so a node
+never outlives a runner that was killed (SIGKILL included): it shuts down as on SIGINT
+(the fatigue node writes its checkpoint).
+
 Counters go out RELIABLE, TRANSIENT_LOCAL, KEEP_LAST 1 per node: each message holds the
 totals, so only the newest counts, and a reader that joins late gets it at once.
 """
 from __future__ import annotations
 
+import os
+import signal
 import sys
 
 from bogie_common.node_main import run_node
@@ -90,7 +96,24 @@ class GraphCompanion:
             self._last = counters
 
 
+PR_SET_PDEATHSIG = 1   # prctl(2) option: the signal this process gets when its parent ends
+
+
+def end_with_parent() -> None:
+    """SIGTERM to this process when its parent (the runner) ends, however it ends (Linux
+    prctl PR_SET_PDEATHSIG; elsewhere nothing). A parent already gone is honoured at once."""
+    if not sys.platform.startswith("linux"):
+        return
+    import ctypes
+
+    parent = os.getppid()
+    ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
+    if os.getppid() != parent:   # the parent ended before the request
+        os.kill(os.getpid(), signal.SIGTERM)
+
+
 def main(argv=None) -> int:
+    end_with_parent()
     argv = list(sys.argv[1:] if argv is None else argv)
     if not argv or argv[0].startswith("-"):
         print("usage: python -m bogie_bringup.node_process <node name> --ros-args ...", file=sys.stderr)

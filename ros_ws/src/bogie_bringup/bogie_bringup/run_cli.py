@@ -1,7 +1,16 @@
-"""``bogie run``: the whole graph in one process (or one process per node, ``--processes``), to
-the end of a finite run, then the damage table."""
+"""``bogie run``: the whole graph in one process per node (``--processes``) or in one process
+(``--one-process``), to the end of a finite run, then the damage table.
+
+Without either flag the core count decides (``processes_by_default``): one process per node
+from PROCESSES_FROM_CORES cores on, one process below. bench/bench_graph.py measured why
+(README, "One process or one per node"): across processes the graph scales with the cores
+and the dashboard answers while the graph runs as fast as possible; in one process it does
+not scale (the GIL) and the dashboard waits on the graph; on one core, one process saves
+the serialisation between the nodes.
+"""
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 
@@ -12,6 +21,18 @@ from .methods import add_argument as add_method_argument
 from .methods import with_method
 from .params_file import node_parameters
 from .progress import Progress
+
+
+#: From this many usable cores on, ``bogie run`` runs one process per node unless told otherwise.
+PROCESSES_FROM_CORES = 2
+
+
+def processes_by_default(executor: str = "single", cores: int | None = None) -> bool:
+    """Whether ``bogie run`` without ``--processes`` / ``--one-process`` runs one process per
+    node: with PROCESSES_FROM_CORES usable cores or more (this process's CPU affinity), and
+    not with ``--executor multi`` (an executor of the one-process graph)."""
+    cores = len(os.sched_getaffinity(0)) if cores is None else cores
+    return executor == "single" and cores >= PROCESSES_FROM_CORES
 
 
 def default_config() -> Path:
@@ -84,8 +105,11 @@ def run_graph(config: Path, *, dashboard: bool = False, timeout_s: float | None 
 
 def cmd_run(args) -> int:
     config = Path(args.config) if args.config else default_config()
+    processes = processes_by_default(args.executor) if args.processes is None else args.processes
+    if processes and args.executor != "single":
+        raise ValueError(f"--executor {args.executor} is an executor of the one-process graph: add --one-process")
     state = run_graph(config, dashboard=args.dashboard, timeout_s=args.timeout, quiet=args.json,
-                      executor=args.executor, method=args.method, processes=args.processes)
+                      executor=args.executor, method=args.method, processes=processes)
     source = f"{config} (method {args.method})" if args.method else str(config)
     print_state(state, source, as_json=args.json, top=args.top, config=str(config), method=args.method)
     return 0
@@ -93,18 +117,23 @@ def cmd_run(args) -> int:
 
 def register(subparsers) -> None:
     parser = subparsers.add_parser("run", help="run the monitoring graph",
-                                   description="Compose the nodes of a parameter file in one process "
-                                               "(one executor) or one process per node (--processes), run to "
-                                               "the end, print the damage table.")
+                                   description="Run the nodes of a parameter file one process per node "
+                                               f"(default from {PROCESSES_FROM_CORES} cores on) or in one process "
+                                               "(one executor; default on one core), to the end, print the damage "
+                                               "table.")
     parser.add_argument("--config", help="ROS 2 parameter file (default: the package's default.yaml)")
     parser.add_argument("--dashboard", action="store_true", help="also start the dashboard and print its URL")
     parser.add_argument("--executor", choices=EXECUTORS, default="single",
-                        help="single (default): one thread; multi: rclpy's MultiThreadedExecutor, measured "
-                             "far slower under the GIL (bench/bench_graph.py)")
+                        help="of the one-process graph: single (default): one thread; multi: rclpy's "
+                             "MultiThreadedExecutor, measured far slower under the GIL (bench/bench_graph.py); "
+                             "multi means one process")
     add_method_argument(parser)
-    parser.add_argument("--processes", action="store_true",
-                        help="every node in its own process (a core and a GIL each; same flow gate, end and damage "
-                             "as one process)")
+    mode = parser.add_mutually_exclusive_group()
+    mode.add_argument("--processes", action="store_true", default=None,
+                      help="every node in its own process (a core and a GIL each; same flow gate, end and damage "
+                           f"as one process); the default from {PROCESSES_FROM_CORES} usable cores on")
+    mode.add_argument("--one-process", dest="processes", action="store_false",
+                      help="every node in this process, one executor; the default on one core")
     parser.add_argument("--timeout", type=float, default=None, help="give up after this many seconds")
     parser.add_argument("--top", type=int, default=10, help="hotspots in the table")
     parser.add_argument("--json", action="store_true", help="print JSON instead of the table")

@@ -529,22 +529,6 @@ def add_damage(clo_ch, clo_r, clo_m, clo_w, n, m, dsum, dcomp):
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def residue_damage(pool_v, offset, plen, top_v, m, out):
-    """Damage of each channel's residue counted as half cycles (ASTM 5.4.4 step 6)."""
-    for c in range(plen.size):
-        s = 0.0
-        comp = 0.0
-        L = plen[c]
-        if L >= 1:
-            base = offset[c]
-            for j in range(L):
-                a = pool_v[base + j]
-                b = pool_v[base + j + 1] if j + 1 < L else top_v[c]
-                s, comp = _neumaier(s, comp, cycle_damage(abs(a - b), 0.5 * (a + b), 0.5, m))
-        out[c] = s + comp
-
-
-@njit(cache=True, nogil=True, error_model="numpy")
 def residue_max_range(pool_v, offset, plen, top_v, out):
     """Raise ``out[c]`` to the largest range between consecutive residue points of channel c."""
     for c in range(plen.size):

@@ -40,6 +40,7 @@ from pathlib import Path
 
 import numpy as np
 from bogie_common import diagnostics, topics
+from bogie_common.message_arrays import set_array, typed_array
 from bogie_common.node_main import run_node
 from bogie_common.node_parameters import declare_parameters
 from bogie_common.parameters import ParameterSpec
@@ -62,6 +63,10 @@ CHECKPOINT_RETRY_S = 5.0  # after a failed checkpoint write
 # docs/conventions.md, QoS.
 _LEVELS = {OK: diagnostics.OK, WARN: diagnostics.WARN, ERROR: diagnostics.ERROR}
 
+#: The per-hotspot float64[] fields of FatigueState, named as the monitor's snapshot keys.
+STATE_ARRAYS = ("damage_closed", "damage_with_residue", "cycles_counted", "max_range_pa", "damage_rate_per_km",
+                "damage_rate_per_hour", "remaining_life_km", "remaining_life_hours")
+
 NODE_PARAMETERS = (
     ParameterSpec("checkpoint.path", "", "checkpoint file of the damage state (empty: no persistence)"),
     ParameterSpec("checkpoint.every_blocks", 100, "write the checkpoint every N accepted blocks (0: not by count)",
@@ -74,12 +79,6 @@ NODE_PARAMETERS = (
                                           "after an accepted block unless one went out less than 1/rate ago",
                   0.01, 1000.0),
 )
-
-
-def _doubles(values):
-    out = array.array("d")
-    out.frombytes(np.ascontiguousarray(values, dtype=np.float64).tobytes())
-    return out
 
 
 class FatigueNode(Node):
@@ -104,6 +103,7 @@ class FatigueNode(Node):
         self._checkpoint_retry_at = 0.0
         self.checkpoint_failures = 0
         self.blocks_received = 0
+        self._identity_of = self._identity = None   # _identity_fields
         self._restore(node_values["checkpoint.reset_on_start"])
         if self.checkpoint_path is not None:
             try:  # fail at start, not mid-run: the path must be writable now
@@ -213,15 +213,10 @@ class FatigueNode(Node):
         msg.header.frame_id = getattr(self, "_frame_id", "")
         msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(mon.last_stamp_ns, 10 ** 9)
         if mon.hotspots is not None:
-            msg.element_ids = array.array("I", mon.hotspots.element_ids)
-            msg.points = list(mon.hotspots.points)
-            msg.labels = list(mon.hotspots.labels)
-        for key in ("damage_closed", "damage_with_residue", "cycles_counted", "damage_rate_per_km",
-                    "damage_rate_per_hour"):
-            setattr(msg, key, _doubles(snap[key]))
-        msg.max_range_pa = _doubles(snap["max_range_pa"])
-        msg.remaining_life_km = _doubles(snap["remaining_life_km"])
-        msg.remaining_life_hours = _doubles(snap["remaining_life_hours"])
+            element_ids, msg.points, msg.labels = self._identity_fields(mon.hotspots)
+            set_array(msg, "element_ids", element_ids, "I")
+        for key in STATE_ARRAYS:
+            set_array(msg, key, snap[key], "d")
         msg.sn_curve, msg.mean_stress_model = self.model.describe()
         msg.critical_damage = mon.critical_damage
         msg.critical_index = snap["critical_index"]
@@ -234,6 +229,14 @@ class FatigueNode(Node):
         msg.sequence_gaps = mon.sequence_gaps
         msg.blocks_missing = mon.blocks_missing
         return msg
+
+    def _identity_fields(self, hotspots):
+        """(element_ids array, points list, labels list) of ``hotspots``, built once per set:
+        every state message shares them (nobody changes a message once published)."""
+        if self._identity_of is not hotspots:
+            self._identity = (typed_array(hotspots.element_ids, "I"), list(hotspots.points), list(hotspots.labels))
+            self._identity_of = hotspots
+        return self._identity
 
     def _publish_diagnostics(self):
         level, message, values = self.monitor.status()

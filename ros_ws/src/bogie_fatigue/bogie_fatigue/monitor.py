@@ -69,6 +69,16 @@ class Hotspots:
     def __len__(self):
         return len(self.element_ids)
 
+    def carried_by(self, element_ids, points, labels):
+        """True when a block's (element_ids, points, labels) are this set, as they are: the
+        check of the common case (every block of a run carries its set) without building a
+        new set, which for 1,000s of hotspots costs more than the block's rainflow count."""
+        try:
+            return (len(element_ids) == len(self.element_ids) and tuple(points) == self.points
+                    and tuple(labels) == self.labels and tuple(element_ids) == self.element_ids)
+        except TypeError:   # not sequences: let ``of`` say what is wrong
+            return False
+
 
 class FatigueMonitor:
     """Damage state of a set of hotspots fed with stress blocks [Pa]."""
@@ -150,7 +160,9 @@ class FatigueMonitor:
         """
         if not isinstance(block, BlockId):
             block = BlockId("", "", int(block))
-        if not isinstance(hotspots, Hotspots):
+        if not isinstance(hotspots, Hotspots) and self.hotspots is not None and self.hotspots.carried_by(*hotspots):
+            hotspots = self.hotspots
+        elif not isinstance(hotspots, Hotspots):
             try:
                 hotspots = Hotspots.of(*hotspots)
             except ValueError as exc:

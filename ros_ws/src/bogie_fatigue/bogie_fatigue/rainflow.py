@@ -29,6 +29,7 @@ import numpy as np
 from bogie_common.channel_threads import ChannelPool
 
 from . import _kernel
+from .residue_damage import ResidueDamage
 
 RESIDUE_MODES = ("half", "none", "repeated")
 
@@ -387,9 +388,9 @@ class StreamingRainflow:
     def damage_with_residue(self):
         """Miner damage with the open residue counted as half cycles, per channel [-]."""
         self._need_model("damage_with_residue")
-        out = np.zeros(self.n_channels)
-        _kernel.residue_damage(self._pool_v, self._offset, self._plen, self._top_v, self._m, out)
-        return self.damage + out
+        if "_residue_damage" not in self.__dict__:   # kept between calls: only the changed ends are summed
+            self._residue_damage = ResidueDamage()
+        return self.damage + self._residue_damage(self._pool_v, self._offset, self._plen, self._top_v, self._m)
 
     @property
     def cycles_counted(self):

@@ -18,14 +18,13 @@ force, a repeat, an implausible sequence jump) and a gap are reported on /diagno
 """
 from __future__ import annotations
 
-import array
 import sys
 import uuid
 
-import numpy as np
 from bogie_common.channel_threads import resolve_threads
 from bogie_common import topics
 from bogie_common.diagnostics import ERROR, WARN, Diagnostics
+from bogie_common.message_arrays import set_array, typed_array
 from bogie_common.node_main import run_node
 from bogie_common.node_parameters import declare_parameters
 from bogie_common.parameters import ParameterSpec
@@ -73,8 +72,9 @@ class StressNode(Node):
                                 SequenceTracker(max_jump=p["max_sequence_jump"]), self.threads)
         self._ids = LegacyRuns()
         self.run_id = str(uuid.uuid4())
-        # The hotspot identity of every outgoing block, built once (1,000s of entries).
-        self._element_ids = array.array("I", self.table.element_ids.astype(np.uint32).tobytes())
+        # The hotspot identity of every outgoing block, built once (1,000s of entries) and
+        # shared by the blocks (nothing changes a message once published).
+        self._element_ids = typed_array(self.table.element_ids, "I")
         self._points = self.table.point_labels.tolist()
         self._labels = self.table.labels()
         self._sequence = 0
@@ -123,13 +123,11 @@ class StressNode(Node):
         out.source_name, out.source_run_id, out.source_sequence = block_id
         out.sample_period_s = block.sample_period_s
         out.n_samples = stress.shape[0]
-        out.element_ids = self._element_ids
+        set_array(out, "element_ids", self._element_ids, "I")
         out.points = self._points
         out.labels = self._labels
         out.measure = self.measure
-        data = array.array("d")
-        data.frombytes(np.ascontiguousarray(stress, dtype=np.float64).tobytes())
-        out.data_pa = data
+        set_array(out, "data_pa", stress, "d")
         out.speed_m_s = block.speed_m_s
         out.distance_m = block.distance_m
         self._stress_pub.publish(out)
