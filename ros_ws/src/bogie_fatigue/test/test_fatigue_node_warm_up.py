@@ -16,10 +16,11 @@ import json, sys
 import numba, numpy as np, rclpy
 from rclpy.context import Context
 from rclpy.parameter import Parameter
-from bogie_fatigue import _kernel
+from bogie_fatigue import _kernel, residue_damage
 from bogie_msgs.msg import StressBlock
 
-kernels = {n: k for n, k in vars(_kernel).items() if isinstance(k, numba.core.registry.CPUDispatcher)}
+kernels = {n: k for module in (_kernel, residue_damage) for n, k in vars(module).items()
+           if isinstance(k, numba.core.registry.CPUDispatcher)}
 def signatures():
     return {n: len(k.signatures) for n, k in kernels.items()}
 
@@ -66,7 +67,7 @@ def run(mode, domain_id):
 def test_first_block_compiles_nothing_after_the_start(ros_domain_id):
     node = run("node", ros_domain_id)
     assert not any(node["fresh"].values())                       # a fresh process: nothing compiled
-    used = {"scan_reversals", "serve_events", "residue_damage", "residue_max_range"}   # the kernels a push calls
+    used = {"scan_reversals", "serve_events", "residue_damage_from_seen", "residue_max_range"}   # the kernels a push calls
     assert all(node["started"][k] >= 1 for k in used), node["started"]
     assert node["after_first_block"] == node["started"] and node["accepted"] == 1
     library = run("library", ros_domain_id)                     # without the warm-up the first block
