@@ -49,6 +49,9 @@ STRESS_TOPIC = "/bogie/stress"
 # fatigue_node parameters that steer the node's I/O (persistence, publication), not the damage.
 FATIGUE_IO_PARAMETERS = ("checkpoint.", "publish_rate_hz", "use_sim_time")
 TOPIC_TYPES = {FORCE_TOPIC: "bogie_msgs/msg/ForceBlock", STRESS_TOPIC: "bogie_msgs/msg/StressBlock"}
+#: Stress values (samples x points) gathered before one superposition and one rainflow push:
+#: 2 MB of float64, about 50 blocks of 100 samples at 50 hotspots; a whole-frame block alone.
+BATCH_VALUES = 1 << 18
 
 
 class LifeInputError(ValueError):
@@ -154,18 +157,25 @@ def read_bag(bag: str, monitor, stage=None, strict: bool = False):
     for force blocks, or, without one, the recorded stress blocks, by the rules of the live
     nodes: a block either refuses is counted and skipped.
 
+    Blocks are checked one by one (content, plausibility, stream identity) and counted in
+    batches of about :data:`BATCH_VALUES` stress values: one superposition and one rainflow
+    push per batch instead of per block (the per-call costs dominate blocks of 100 x 50).
+    The damage is the same: the superposition is per sample, the counting exact under any
+    split (:meth:`FatigueMonitor.accept_blocks`).
+
     ``strict``: a file cut short raises TruncatedBagError instead of being read up to its
     last complete chunk. Returns (monitor, reading): ``reading.blocks_read``,
     ``reading.truncated`` (what the cut was, '' for a whole bag), and the stage's
     rejections; LifeInputError for a bag without usable blocks or a topic of another type.
     """
-    from bogie_fatigue.monitor import BlockRejected
+    from bogie_fatigue.monitor import Hotspots
     from bogie_stress.force_stage import ForceBlockRejected
 
     if stage is not None:
-        hotspots = (stage.table.element_ids.tolist(), stage.table.point_labels.tolist(), stage.table.labels())
+        hotspots = Hotspots.of(stage.table.element_ids, stage.table.point_labels.tolist(), stage.table.labels())
     topic = STRESS_TOPIC if stage is None else FORCE_TOPIC
     ids = LegacyRuns()
+    batch = _Batch(monitor, stage)
     count = 0
     with warnings.catch_warnings(record=True) as cut:
         warnings.simplefilter("always", RuntimeWarning)
@@ -175,24 +185,18 @@ def read_bag(bag: str, monitor, stage=None, strict: bool = False):
             if recorded.type_name != TOPIC_TYPES[topic]:
                 raise LifeInputError(f"{bag}: {topic} holds {recorded.type_name or 'untyped'} messages, not "
                                      f"{TOPIC_TYPES[topic]}")
-            stamp_ns = msg.header.stamp.sec * 10 ** 9 + msg.header.stamp.nanosec
             if stage is None:
                 block = ids.block_id(getattr(msg, "source_name", ""), getattr(msg, "source_run_id", ""),
                                      msg.source_sequence)
-                data, hs = block_array(msg), (msg.element_ids, msg.points, msg.labels)
-            else:
-                block = ids.block_id(getattr(msg, "source_name", ""), getattr(msg, "run_id", ""), msg.sequence)
-                try:
-                    data, _ = stage.process(block, msg.channel_names, msg.n_samples, msg.data_n,
-                                            msg.sample_period_s)
-                except ForceBlockRejected:
-                    continue  # counted by the stage, as the live stress node counts it
-                hs = hotspots
+                batch.add(block, (msg.element_ids, msg.points, msg.labels), block_array(msg), msg)
+                continue
+            block = ids.block_id(getattr(msg, "source_name", ""), getattr(msg, "run_id", ""), msg.sequence)
             try:
-                monitor.accept(block, hs, data, msg.n_samples, msg.sample_period_s, msg.speed_m_s,
-                               msg.distance_m, stamp_ns)
-            except BlockRejected:
-                pass  # counted by the monitor, as the live fatigue node counts it
+                forces, _ = stage.check(block, msg.channel_names, msg.n_samples, msg.data_n, msg.sample_period_s)
+            except ForceBlockRejected:
+                continue  # counted by the stage, as the live stress node counts it
+            batch.add(block, hotspots, forces, msg)
+        batch.flush()
     if count == 0:
         raise LifeInputError(f"{bag}: no messages on topic {topic}; topics in the bag: {_topics_in(bag) or 'none'}")
     upstream = stage.last_rejection if stage is not None else ""
@@ -202,6 +206,36 @@ def read_bag(bag: str, monitor, stage=None, strict: bool = False):
     truncated = "; ".join(str(w.message) for w in cut if issubclass(w.category, RuntimeWarning))
     return monitor, SimpleNamespace(blocks_read=count, truncated=truncated, last_upstream=upstream,
                                     rejected_upstream=stage.blocks_rejected if stage is not None else 0)
+
+
+class _Batch:
+    """Blocks waiting for one superposition (force blocks, through ``stage``) or none (stress
+    blocks) and one :meth:`FatigueMonitor.accept_blocks`; flushed at :data:`BATCH_VALUES`."""
+
+    def __init__(self, monitor, stage=None):
+        self.monitor, self.stage = monitor, stage
+        self.items: list = []           # (block, hotspots, forces [N] or stress [Pa], message)
+        self.values = 0
+
+    def add(self, block, hotspots, samples: np.ndarray, msg) -> None:
+        self.items.append((block, hotspots, samples, msg))
+        self.values += samples.shape[0] * (self.stage.table.n_points if self.stage else samples.shape[1])
+        if self.values >= BATCH_VALUES:
+            self.flush()
+
+    def flush(self) -> None:
+        if not self.items:
+            return
+        if self.stage is None:
+            data = [samples for _, _, samples, _ in self.items]
+        else:
+            stress = self.stage.superpose_blocks([forces for _, _, forces, _ in self.items])
+            rows = np.cumsum([0] + [forces.shape[0] for _, _, forces, _ in self.items])
+            data = [stress[r0:r1] for r0, r1 in zip(rows[:-1], rows[1:])]
+        self.monitor.accept_blocks([(block, hotspots, samples, msg.n_samples, msg.sample_period_s, msg.speed_m_s,
+                                     msg.distance_m, msg.header.stamp.sec * 10 ** 9 + msg.header.stamp.nanosec)
+                                    for (block, hotspots, _, msg), samples in zip(self.items, data)])
+        self.items, self.values = [], 0
 
 
 def state_of(monitor, reading=None) -> SimpleNamespace:

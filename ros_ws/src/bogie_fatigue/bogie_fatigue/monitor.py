@@ -20,6 +20,7 @@ on, so a rejected one never shifts the expected sequence.
 ``elapsed_s`` and ``distance_m`` sum the accepted blocks (duration and speed x duration),
 so the damage rates per hour and per km are both rates over the data that was counted.
 """
+import copy
 import math
 from dataclasses import dataclass
 
@@ -158,6 +159,60 @@ class FatigueMonitor:
         ``data_pa``: row-major samples (n_samples x n_hotspots), flat or 2-D.
         ``stamp_ns``: time of the first sample; ``distance_m``/``speed_m_s`` at the first sample.
         """
+        block, hotspots, data, verdict = self._checked(block, hotspots, data_pa, n_samples, sample_period_s,
+                                                       speed_m_s, distance_m)
+        stream = self.stream or StreamingRainflow(len(hotspots), model=self.model, max_residue=self.max_residue,
+                                                  threads=self.threads)
+        try:
+            stream.push(data)
+        except ResidueOverflowError as exc:
+            self._reject("residue_overflow", f"block {block}: {exc}")
+        self.stream = stream
+        self._counted(verdict, hotspots, data.shape[0], sample_period_s, speed_m_s, stamp_ns)
+        return verdict
+
+    def accept_blocks(self, blocks) -> int:
+        """:meth:`accept` of each block of ``blocks`` in turn (each a tuple of all its arguments:
+        block, hotspots, data_pa, n_samples, sample_period_s, speed_m_s, distance_m, stamp_ns),
+        with one push of the accepted blocks' samples, one after the other, instead of one per
+        block; returns how many were accepted (the others are counted as accept counts them).
+
+        The same state as accepting them one by one: the checks and the stream identity are
+        still per block, and rainflow counting is exact under any split of the history. A
+        residue overflow refuses a block, not the batch, so then the batch is undone and
+        accepted block by block (the push changed nothing: the limit is checked first)."""
+        saved = self._bookkeeping()
+        accepted = []
+        for block, hotspots, data_pa, n_samples, period_s, speed_m_s, distance_m, stamp_ns in blocks:
+            try:
+                _, hotspots, data, verdict = self._checked(block, hotspots, data_pa, n_samples, period_s, speed_m_s,
+                                                           distance_m)
+            except BlockRejected:
+                continue
+            self._counted(verdict, hotspots, data.shape[0], period_s, speed_m_s, stamp_ns)
+            accepted.append(data)
+        if not accepted:
+            return 0
+        stream = self.stream or StreamingRainflow(len(self.hotspots), model=self.model,
+                                                  max_residue=self.max_residue, threads=self.threads)
+        try:
+            stream.push(accepted[0] if len(accepted) == 1 else np.concatenate(accepted))
+        except ResidueOverflowError:
+            self._restore(saved)
+            before = self.blocks_accepted
+            for args in blocks:
+                try:
+                    self.accept(*args)
+                except BlockRejected:
+                    pass
+            return self.blocks_accepted - before
+        self.stream = stream
+        return len(accepted)
+
+    def _checked(self, block, hotspots, data_pa, n_samples, sample_period_s, speed_m_s=0.0, distance_m=0.0):
+        """The input rules of :meth:`accept`, all but the residue's: (block id, hotspots,
+        samples (n_samples, n_hotspots), stream verdict), or BlockRejected (a refused
+        sequence moves its stream's bookkeeping on, as the tracker's rules say)."""
         if not isinstance(block, BlockId):
             block = BlockId("", "", int(block))
         if not isinstance(hotspots, Hotspots) and self.hotspots is not None and self.hotspots.carried_by(*hotspots):
@@ -179,10 +234,11 @@ class FatigueMonitor:
         if not (math.isfinite(speed_m_s) and math.isfinite(distance_m)):
             self._reject("non_finite", f"block {block}: speed/distance not finite")
         data = data.reshape(n, len(hotspots))
-        if not np.isfinite(data).all():
-            bad = np.argwhere(~np.isfinite(data))[0]
-            self._reject("non_finite", f"block {block}: NaN/Inf at sample {bad[0]}, hotspot {bad[1]}")
-        if data.size and np.abs(data).max() > self.max_abs_stress_pa:
+        peak = float(np.abs(data).max()) if data.size else 0.0
+        if not (math.isfinite(peak) and peak <= self.max_abs_stress_pa):     # one reduction for a good block
+            if not np.isfinite(data).all():
+                bad = np.argwhere(~np.isfinite(data))[0]
+                self._reject("non_finite", f"block {block}: NaN/Inf at sample {bad[0]}, hotspot {bad[1]}")
             bad = np.unravel_index(int(np.abs(data).argmax()), data.shape)
             self._reject("implausible", f"block {block}: implausible stress {data[bad]:.4g} Pa (|S| > "
                                         f"{self.max_abs_stress_pa:.4g} Pa) at sample {bad[0]}, hotspot {bad[1]}")
@@ -192,21 +248,28 @@ class FatigueMonitor:
         if not verdict.accepted:
             self.tracker.commit(verdict)
             self._reject(verdict.kind, verdict.message)
-        stream = self.stream or StreamingRainflow(len(hotspots), model=self.model, max_residue=self.max_residue,
-                                                  threads=self.threads)
-        try:
-            stream.push(data)
-        except ResidueOverflowError as exc:
-            self._reject("residue_overflow", f"block {block}: {exc}")
+        return block, hotspots, data, verdict
+
+    def _counted(self, verdict, hotspots, n, sample_period_s, speed_m_s, stamp_ns=0):
+        """An accepted block's bookkeeping: its stream moves on, its duration and distance count."""
         self.tracker.commit(verdict)
-        self.stream = stream
         self.hotspots = hotspots
         self.blocks_accepted += 1
         duration = n * sample_period_s
         self.elapsed_s += duration
         self.distance_m += abs(float(speed_m_s)) * duration
         self.last_stamp_ns = int(stamp_ns) + int(round(max(n - 1, 0) * sample_period_s * 1e9))
-        return verdict
+
+    def _bookkeeping(self):
+        """Everything but the counter that :meth:`accept` changes (for :meth:`_restore`)."""
+        return (copy.deepcopy(vars(self.tracker)), self.hotspots, self.blocks_accepted, self.blocks_rejected,
+                dict(self.rejections), self.last_rejection, self.elapsed_s, self.distance_m, self.last_stamp_ns)
+
+    def _restore(self, saved):
+        tracker, *rest = saved
+        vars(self.tracker).update(tracker)
+        (self.hotspots, self.blocks_accepted, self.blocks_rejected, self.rejections, self.last_rejection,
+         self.elapsed_s, self.distance_m, self.last_stamp_ns) = rest
 
     # ---------------------------------------------------------------- results
     def snapshot(self):

@@ -187,3 +187,57 @@ def test_empty_monitor_checkpoint(tmp_path):
     b = FatigueMonitor(model())
     b.restore(tmp_path / "e.ckpt")
     assert b.hotspots is None and b.stream is None and b.last_sequence is None
+
+
+def dirty_stream(seed=3):
+    """accept()'s arguments for a stream with every kind of refusal, a gap and a restarted run."""
+    bl = blocks(seed, n_blocks=40)
+    args = [[BlockId("/s", "run1", i), HS, b.ravel(), b.shape[0], 1e-3, 20.0, 1.0 * i, 10 ** 9 * i]
+            for i, b in enumerate(bl)]
+    args[5][0] = BlockId("/s", "run1", 4)                                     # repeat
+    args[9][2] = np.where(bl[9] == bl[9][2, 1], np.nan, bl[9]).ravel()       # NaN
+    args[13][2] = (bl[13] * 1e3).ravel()                                      # implausible
+    args[17][1] = Hotspots.of([11, 12, 14], ["z1", "z2", "centroid"], ["a", "b", "c"])
+    args[21][0] = BlockId("/s", "run1", 10 ** 9)                              # jump
+    for i in range(25, 40):
+        args[i][0] = BlockId("/s", "run1", i + 3)                             # a gap of 3
+    for i in range(33, 40):
+        args[i][0] = BlockId("/s", "run2", i - 33)                            # a restarted source
+    converging = 60e6 + 100e6 * (-1.0) ** np.arange(50)[:, None] / (1 + np.arange(50)[:, None]) * np.ones(3)
+    args[28][2] = converging.ravel()                        # a residue that grows by one point per sample
+    return [tuple(a) for a in args]
+
+
+def monitor_state(mon):
+    return (mon.stream.get_state(), mon.blocks_accepted, mon.blocks_rejected, mon.rejections, mon.last_rejection,
+            mon.elapsed_s, mon.distance_m, mon.last_stamp_ns, mon.sequence_gaps, mon.blocks_missing,
+            mon.last_block, mon.hotspots)
+
+
+def assert_same_state(a, b):
+    (sa, *ra), (sb, *rb) = monitor_state(a), monitor_state(b)
+    assert ra == rb
+    assert sa.keys() == sb.keys()
+    for key in sa:
+        np.testing.assert_array_equal(np.asarray(sa[key]), np.asarray(sb[key]), err_msg=key)
+
+
+@pytest.mark.parametrize("batch", [1, 3, 7, 40])
+@pytest.mark.parametrize("max_residue", [1 << 20, 40])
+def test_accept_blocks_is_accept_one_by_one(batch, max_residue):
+    """Batches of any size give the state of one block at a time, bit for bit: damage, cycles,
+    residue, counts per refusal, stream identity, time and distance; also when a block's residue
+    overflows inside a batch (max_residue 40: the batch is undone and replayed block by block)."""
+    args = dirty_stream()
+    one, many = (FatigueMonitor(model(), max_residue=max_residue) for _ in range(2))
+    for a in args:
+        try:
+            one.accept(*a)
+        except BlockRejected:
+            pass
+    accepted = sum(many.accept_blocks(args[i:i + batch]) for i in range(0, len(args), batch))
+    assert accepted == one.blocks_accepted == many.blocks_accepted
+    assert one.rejections["residue_overflow"] == (max_residue == 40)
+    assert_same_state(one, many)
+    assert set(k for k, v in one.rejections.items() if v) >= {"repeat", "non_finite", "implausible", "hotspot_set",
+                                                               "jump"}

@@ -25,16 +25,22 @@ class ForceBlockError(ValueError):
 
 def block_forces(channel_names, n_samples: int, data_n, sample_period_s: float,
                  table_channels, max_abs_force_n: float = MAX_ABS_FORCE_N) -> np.ndarray:
-    """Forces (n_samples, n_channels) [N] in ``table_channels`` order, or ForceBlockError."""
+    """Forces (n_samples, n_channels) [N] in ``table_channels`` order, or ForceBlockError.
+
+    The usual block (the table's channels in its order, every force finite and plausible)
+    costs one comparison of the names and one reduction; anything else goes through
+    every check in turn, for the message that names the problem."""
     names = list(channel_names)
     expected = list(table_channels)
-    missing = [name for name in expected if name not in names]
-    extra = [name for name in names if name not in expected]
-    if missing or extra:
-        raise ForceBlockError(f"channel names do not match the stress table: missing "
-                              f"{missing}, extra {extra}")
-    if len(set(names)) != len(names):
-        raise ForceBlockError(f"duplicate channel names in {names}")
+    in_order = names == expected
+    if not in_order:
+        missing = [name for name in expected if name not in names]
+        extra = [name for name in names if name not in expected]
+        if missing or extra:
+            raise ForceBlockError(f"channel names do not match the stress table: missing "
+                                  f"{missing}, extra {extra}")
+        if len(set(names)) != len(names):
+            raise ForceBlockError(f"duplicate channel names in {names}")
     if not (np.isfinite(sample_period_s) and sample_period_s > 0):
         raise ForceBlockError(f"sample_period_s must be a positive time in s "
                               f"(got {sample_period_s!r})")
@@ -43,13 +49,13 @@ def block_forces(channel_names, n_samples: int, data_n, sample_period_s: float,
         raise ForceBlockError(f"block shape: {data.size} values for n_samples={n_samples} x "
                               f"{len(names)} channels")
     forces = data.reshape(int(n_samples), len(names))
-    if not np.all(np.isfinite(forces)):
-        bad = np.argwhere(~np.isfinite(forces))[0]
-        raise ForceBlockError(f"NaN or Inf force (first at sample {bad[0]}, channel "
-                              f"{names[bad[1]]!r})")
     peak = float(np.abs(forces).max())
-    if peak > max_abs_force_n:
+    if not (np.isfinite(peak) and peak <= max_abs_force_n):     # a NaN, an infinity or too large
+        if not np.all(np.isfinite(forces)):
+            bad = np.argwhere(~np.isfinite(forces))[0]
+            raise ForceBlockError(f"NaN or Inf force (first at sample {bad[0]}, channel "
+                                  f"{names[bad[1]]!r})")
         bad = np.unravel_index(int(np.abs(forces).argmax()), forces.shape)
         raise ForceBlockError(f"implausible force {forces[bad]:.4g} N (|F| > {max_abs_force_n:g} N) at "
                               f"sample {bad[0]}, channel {names[bad[1]]!r}")
-    return forces[:, [names.index(name) for name in expected]]
+    return forces if in_order else forces[:, [names.index(name) for name in expected]]

@@ -14,6 +14,7 @@ import numpy as np
 from bogie_common.stream_integrity import BlockId, SequenceTracker, Verdict
 
 from .force_blocks import MAX_ABS_FORCE_N, ForceBlockError, block_forces
+from .superposition import THESIS_MEASURE
 
 
 class ForceBlockRejected(ForceBlockError):
@@ -44,19 +45,36 @@ class ForceStage:
                 sample_period_s: float) -> tuple[np.ndarray, Verdict]:
         """(stress (n_samples, n_hotspots) [Pa], verdict) of an accepted block; raises
         :class:`ForceBlockRejected` (nothing changed but the rejection count) otherwise."""
+        forces, verdict = self.check(block, channel_names, n_samples, data_n, sample_period_s)
+        return self.table.superpose(forces, self.measure, self.threads), verdict
+
+    def check(self, block: BlockId, channel_names, n_samples: int, data_n,
+              sample_period_s: float) -> tuple[np.ndarray, Verdict]:
+        """:meth:`process` without the superposition: (forces (n_samples, n_channels) [N] in
+        the table's channel order, verdict) of an accepted block, which moves its stream on
+        and is counted; :meth:`superpose_blocks` then turns several such blocks into stress."""
         try:
             forces = block_forces(channel_names, n_samples, data_n, sample_period_s,
                                   self.table.channels, self.max_abs_force_n)
         except ForceBlockError as error:
             self._refuse(f"block {block} refused: {error}")
         verdict = self.tracker.check(block)
-        if not verdict.accepted:
-            self.tracker.commit(verdict)
-            self._refuse(verdict.message, verdict)
-        stress = self.table.superpose(forces, self.measure, self.threads)
         self.tracker.commit(verdict)
+        if not verdict.accepted:
+            self._refuse(verdict.message, verdict)
         self.blocks_accepted += 1
-        return stress, verdict
+        return forces, verdict
+
+    def superpose_blocks(self, forces: list[np.ndarray]) -> np.ndarray:
+        """Stress [Pa] of consecutive checked blocks' forces, their rows one after the other:
+        for the tensor measures one kernel call over all of them (the kernel computes each
+        sample alone, so the bits are those of one call per block); the thesis measure is a
+        BLAS product, whose bits depend on the number of rows, so it stays one product per
+        block, as the live stress node computes it."""
+        if self.measure == THESIS_MEASURE:
+            return np.concatenate([self.table.superpose(f, self.measure, self.threads) for f in forces])
+        return self.table.superpose(forces[0] if len(forces) == 1 else np.concatenate(forces), self.measure,
+                                    self.threads)
 
     def _refuse(self, message: str, verdict: Verdict | None = None):
         self.blocks_rejected += 1

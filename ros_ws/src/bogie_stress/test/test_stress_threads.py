@@ -53,3 +53,26 @@ def test_table_superpose_takes_threads():
     np.testing.assert_array_equal(table.superpose(forces, threads=3), table.superpose(forces, threads=1))
     with pytest.raises(ValueError, match="threads"):
         table.superpose(forces, threads=-2)
+
+
+@pytest.mark.parametrize("measure", ["signed_von_mises", "max_principal", "von_mises", "thesis_von_mises_sum"])
+@pytest.mark.parametrize("threads", [1, 2])
+def test_blocks_superposed_at_once_are_the_blocks_one_by_one(measure, threads):
+    """ForceStage.superpose_blocks (bogie life's batches) gives the bits of one superposition per
+    block, the live stress node's: the tensor kernel computes each sample alone; the thesis
+    measure's BLAS product (whose bits depend on the number of rows) stays one per block."""
+    from bogie_common.stream_integrity import BlockId
+    from bogie_stress.force_stage import ForceStage
+
+    rng = np.random.default_rng(7)
+    n_points = 203
+    table = UnitStressTable(CHANNELS, np.arange(1, n_points + 1), ["centroid"] * n_points, ["CHEXA"] * n_points,
+                            ["basic"] * n_points, np.zeros((n_points, 3)), unit_tensors(rng, n_points) * 1e3,
+                            [1000.0] * len(CHANNELS), {})
+    stage = ForceStage(table, measure, threads=threads)
+    sizes = [100, 1, 37, 1000, 100]
+    forces = [stage.check(BlockId("", "", k), CHANNELS, n, rng.normal(scale=3e4, size=n * len(CHANNELS)), 1e-3)[0]
+              for k, n in enumerate(sizes)]
+    np.testing.assert_array_equal(stage.superpose_blocks(forces),
+                                  np.concatenate([table.superpose(f, measure, threads) for f in forces]))
+    assert stage.blocks_accepted == len(sizes)
