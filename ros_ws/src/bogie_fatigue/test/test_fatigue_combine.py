@@ -5,10 +5,11 @@ import pickle
 import numpy as np
 import pytest
 import rainflow as pypi_rainflow
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
 
 from bogie_fatigue.model_config import build_model
 from bogie_fatigue.rainflow import SegmentRainflow, StreamingRainflow, combine
+from bogie_fatigue.testing import split_histories
 
 # the fatigue node's model (Shigley estimate, Goodman), with the Haibach tail below Se so that
 # small cycles count too
@@ -82,26 +83,23 @@ def assert_same(one, got):
 
 
 @settings(max_examples=40, deadline=None)
-@given(seed=st.integers(0, 2 ** 32 - 1), n=st.integers(0, 400), n_channels=st.integers(1, 17),
-       kind=st.sampled_from(["walk", "plateaus", "decaying"]), n_cuts=st.integers(0, 12))
-def test_any_split_and_grouping_equals_one_pass(seed, n, n_channels, kind, n_cuts):
-    rng = np.random.default_rng(seed)
-    x = history(rng, n, n_channels, kind)
-    cuts = np.sort(rng.integers(0, n + 1, size=n_cuts))     # empty and one-sample segments too
-    one = StreamingRainflow(n_channels, record_cycles=True, model=MODEL)
+@given(split_histories(history, ["walk", "plateaus", "decaying"], max_samples=400, max_channels=17, max_cuts=12))
+def test_any_split_and_grouping_equals_one_pass(split):
+    x, cuts = split                                         # empty and one-sample segments too
+    one = StreamingRainflow(x.shape[1], record_cycles=True, model=MODEL)
     one.push(x)
     parts = segments(x, cuts)
     for combined in (left_fold(parts), right_fold(parts), tree(parts)):
         assert isinstance(combined, SegmentRainflow)
         assert_same(one, combined)
     # a plain counter of the first segment as the left operand gives a plain counter
-    first = StreamingRainflow(n_channels, record_cycles=True, model=MODEL)
-    first.push(x[:cuts[0]] if n_cuts else x)
+    first = StreamingRainflow(x.shape[1], record_cycles=True, model=MODEL)
+    first.push(x[:cuts[0]] if cuts.size else x)
     plain = left_fold([first] + parts[1:])
     assert type(plain) is StreamingRainflow
     assert_same(one, plain)
     # and every combination goes on counting exactly as the one pass does
-    more = history(rng, 50, n_channels, kind)
+    more = history(np.random.default_rng(x.size), 50, x.shape[1], "plateaus")
     for counter in (one, plain, tree(parts)):
         counter.push(more)
     assert_same(one, plain)

@@ -7,6 +7,7 @@ from scipy import signal as sps
 
 from bogie_fatigue import damage, mean_stress, sn
 from bogie_fatigue.rainflow import StreamingRainflow, count_cycles
+from bogie_fatigue.testing import split_histories
 
 SUT = 490e6
 MODEL = damage.FatigueModel(sn.shigley_estimate(SUT, reliability=0.99, continuation="haibach"),
@@ -43,12 +44,10 @@ def sorted_rows(rows):
 
 
 @settings(max_examples=150, deadline=None)
-@given(seed=st.integers(0, 2 ** 32 - 1), n=st.integers(0, 600), n_channels=st.integers(1, 12),
-       kind=st.sampled_from(["walk", "filtered", "plateaus"]), n_cuts=st.integers(0, 30))
-def test_streaming_equals_batch_for_any_split(seed, n, n_channels, kind, n_cuts):
-    rng = np.random.default_rng(seed)
-    x = histories(rng, n, n_channels, kind)
-    cuts = np.sort(rng.integers(0, n + 1, size=n_cuts))
+@given(split_histories(histories, ["walk", "filtered", "plateaus"], max_samples=600, max_channels=12, max_cuts=30))
+def test_streaming_equals_batch_for_any_split(split):
+    x, cuts = split
+    n_channels = x.shape[1]
     s = StreamingRainflow(n_channels, record_cycles=True, model=MODEL)
     for block in np.split(x, cuts):
         s.push(block)                      # blocks of 0, 1 and many samples

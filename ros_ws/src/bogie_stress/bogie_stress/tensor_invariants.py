@@ -22,8 +22,16 @@ Tensors are stored as 6 components in the order ``(sxx, syy, szz, txy, tyz, tzx)
   ``t = tr(S) = s1 + s2 + s3``, ``|s1| >= |s3|`` iff ``s1 + s3 >= 0`` iff ``s2 <= t``
   (for ``s1 > s3``), and whether ``s2`` lies below ``t`` is a count of eigenvalues below
   a shift, which the signs of three determinants give (Sylvester's law of inertia).
+* Range: the fast forms square the components (von Mises, Smith's p) and cube them (the
+  minors of the sign). Far outside any stress in Pa, below ``2^-300`` or above ``2^300``,
+  those products underflow (to subnormals or zero: a tensor of 1e-162 Pa components had von
+  Mises 0, its sign undecided or wrong) or overflow. Every measure is positively homogeneous
+  of degree one, so such tensors are scaled by a power of two to unit size (exact), measured
+  and scaled back: each measure is as accurate there as anywhere (see :func:`_principal`).
 """
 from __future__ import annotations
+
+import math
 
 import numba
 import numpy as np
@@ -42,6 +50,9 @@ MEASURE_CODES = {"von_mises": VON_MISES, "signed_von_mises": SIGNED_VON_MISES,
 # |component| of S - tI) count as zero. Their round-off is below ~25 eps scale^k (cofactor
 # expansion of products bounded by scale^k), so 1e-12 (~4500 eps) leaves a wide margin.
 _MINOR_RTOL = 1e-12
+# Sizes (von Mises, Smith's p, the largest entry of S - tI) outside [_RANGE_LO, _RANGE_HI] send
+# a tensor to the scaled route: inside, the squares and cubes of the fast forms are normal floats.
+_RANGE_LO, _RANGE_HI = 2.0 ** -300, 2.0 ** 300
 _ONE_NEWTON = np.ones((1, 1))
 
 
@@ -141,9 +152,10 @@ def _superposed_measure(unit, forces, code, out, j0, j1):
     compiler vectorises them (Smith's form needs arccos and cos, which it does not). The fast
     form gives NaN where it is doubtful (the determinant sign undecided; Smith's largest
     root near a double root) and those few tensors are then recomputed by the
-    principal-stress route (Smith, LAPACK near a double root). NaN is a safe mark: a tensor
-    with a NaN component (the table's callers check forces finite) comes out NaN from that
-    route too.
+    principal-stress route (Smith, LAPACK near a double root), as are tensors whose size is
+    out of the fast forms' range (see ``_RANGE_LO``; zero tensors too), on the tensor scaled
+    to unit size (``_scaled_measure``). NaN is a safe mark: a tensor with a NaN component (the
+    table's callers check forces finite) comes out NaN from that route too.
     """
     n_samples = out.shape[0]
     n_channels = forces.shape[1]
@@ -164,9 +176,9 @@ def _superposed_measure(unit, forces, code, out, j0, j1):
             row = out[i, t0:t0 + w]
             if code == VON_MISES:    # one loop per measure: no test of ``code`` per tensor
                 for jj in range(w):
-                    row[jj] = _von_mises(sx[jj], sy[jj], sz[jj], txy[jj], tyz[jj], tzx[jj])
-                continue
-            if code == SIGNED_VON_MISES:
+                    vm = _von_mises(sx[jj], sy[jj], sz[jj], txy[jj], tyz[jj], tzx[jj])
+                    row[jj] = np.nan if (vm < _RANGE_LO) | (vm > _RANGE_HI) else vm
+            elif code == SIGNED_VON_MISES:
                 for jj in range(w):
                     vm = _von_mises(sx[jj], sy[jj], sz[jj], txy[jj], tyz[jj], tzx[jj])
                     sign = _sign_by_inertia(sx[jj], sy[jj], sz[jj], txy[jj], tyz[jj], tzx[jj])
@@ -175,15 +187,36 @@ def _superposed_measure(unit, forces, code, out, j0, j1):
             else:
                 for jj in range(w):
                     q, p, phi = _smith_angle(sx[jj], sy[jj], sz[jj], txy[jj], tyz[jj], tzx[jj])
-                    row[jj] = np.nan if _near_double(phi) else q + 2.0 * p * np.cos(phi)
+                    doubtful = _near_double(phi) | (p < _RANGE_LO) | (p > _RANGE_HI)
+                    row[jj] = np.nan if doubtful else q + 2.0 * p * np.cos(phi)
             for jj in range(w):
                 if np.isnan(row[jj]):
-                    s1, _, s3 = _principal(sx[jj], sy[jj], sz[jj], txy[jj], tyz[jj], tzx[jj])
-                    if code == MAX_PRINCIPAL:
-                        row[jj] = s1
-                    else:
-                        vm = _von_mises(sx[jj], sy[jj], sz[jj], txy[jj], tyz[jj], tzx[jj])
-                        row[jj] = vm if abs(s1) >= abs(s3) else -vm
+                    row[jj] = _scaled_measure(code, sx[jj], sy[jj], sz[jj], txy[jj], tyz[jj], tzx[jj])
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def _size_exponent(sx, sy, sz, txy, tyz, tzx):
+    """e with the largest |component| in [2^(e-1), 2^e) (0 for a zero, infinite or NaN tensor):
+    the components times 2^-e are the tensor at unit size, exactly."""
+    m = max(abs(sx), abs(sy), abs(sz), abs(txy), abs(tyz), abs(tzx))
+    return math.frexp(m)[1] if 0.0 < m < math.inf else 0
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def _scaled_measure(code, sx, sy, sz, txy, tyz, tzx):
+    """Measure ``code`` of one tensor by the careful route: scaled to unit size by a power of
+    two (exact), von Mises and the principal stresses (:func:`_principal`), scaled back (every
+    measure is positively homogeneous of degree one). A tie or a zero von Mises takes +."""
+    e = _size_exponent(sx, sy, sz, txy, tyz, tzx)
+    sx, sy, sz = math.ldexp(sx, -e), math.ldexp(sy, -e), math.ldexp(sz, -e)
+    txy, tyz, tzx = math.ldexp(txy, -e), math.ldexp(tyz, -e), math.ldexp(tzx, -e)
+    vm = _von_mises(sx, sy, sz, txy, tyz, tzx)
+    if code == VON_MISES:
+        return math.ldexp(vm, e)
+    s1, _, s3 = _principal(sx, sy, sz, txy, tyz, tzx)
+    if code == MAX_PRINCIPAL:
+        return math.ldexp(s1, e)
+    return math.ldexp(-vm if (abs(s1) < abs(s3)) & (vm != 0.0) else vm, e)
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
@@ -219,7 +252,19 @@ def _near_double(phi):
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
 def _principal(sx, sy, sz, txy, tyz, tzx):
-    """(s1, s2, s3) descending: Smith's closed form, LAPACK where two roots are close."""
+    """(s1, s2, s3) descending: Smith's closed form, LAPACK where two roots are close; a tensor
+    out of the closed form's range (``_RANGE_LO``) is solved at unit size and scaled back."""
+    e = _size_exponent(sx, sy, sz, txy, tyz, tzx)
+    if -300 < e < 300:
+        return _principal_in_range(sx, sy, sz, txy, tyz, tzx)
+    s1, s2, s3 = _principal_in_range(math.ldexp(sx, -e), math.ldexp(sy, -e), math.ldexp(sz, -e),
+                                     math.ldexp(txy, -e), math.ldexp(tyz, -e), math.ldexp(tzx, -e))
+    return math.ldexp(s1, e), math.ldexp(s2, e), math.ldexp(s3, e)
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def _principal_in_range(sx, sy, sz, txy, tyz, tzx):
+    """:func:`_principal` of a tensor whose size is in the closed form's range."""
     q, p, phi = _smith_angle(sx, sy, sz, txy, tyz, tzx)
     if _near_double(phi):
         matrix = np.empty((3, 3))
@@ -260,7 +305,8 @@ def _sign_by_inertia(sx, sy, sz, txy, tyz, tzx):
     d3 = (a11 * (a22 * a33 - tyz * tyz) - txy * (txy * a33 - tyz * tzx)
           + tzx * (txy * tyz - a22 * tzx))
     tol = _MINOR_RTOL * scale
-    doubtful = (abs(d1) <= tol) | (abs(d2) <= tol * scale) | (abs(d3) <= tol * scale * scale)
+    doubtful = ((abs(d1) <= tol) | (abs(d2) <= tol * scale) | (abs(d3) <= tol * scale * scale)
+                | (scale < _RANGE_LO) | (scale > _RANGE_HI))     # cubes out of range: undecided
     n1, n2, n3 = d1 < 0.0, d2 < 0.0, d3 < 0.0
     sign = 1.0 if n1 + (n1 != n2) + (n2 != n3) >= 2 else -1.0
     return 0.0 if doubtful else sign

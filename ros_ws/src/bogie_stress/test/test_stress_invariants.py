@@ -66,6 +66,28 @@ def test_textbook_states(tensor, vm, s1, signed):
     assert signed_von_mises(np.array(tensor)) == pytest.approx(signed, abs=1e-9)
 
 
+@pytest.mark.parametrize("scale", [1e-162, 2.0 ** -1000, 1e-300, 1e-120, 1.0, 1e250])
+@pytest.mark.parametrize("unit, vm, s1, signed", [
+    # Hypothesis found the first (at 1e-162 Pa): von Mises 0 (the squares underflow), sign undecided
+    ((-3.0, -3.0, -3.0, 1.0, 0, 1.0), np.sqrt(6.0), -3.0 + np.sqrt(2.0), -np.sqrt(6.0)),
+    # ... and this one's sign came out + (principal stresses 0, -2 +- sqrt 2)
+    ((-1.0, -3.0, 0, -1.0, 0, 0), np.sqrt(10.0), 0.0, -np.sqrt(10.0)),
+    ((0, 0, 0, 1.0, 0, 0), np.sqrt(3.0), 1.0, np.sqrt(3.0)),    # pure shear: tie -> +
+    ((2.0, 2.0, 2.0, 0, 0, 0), 0.0, 2.0, 0.0),                  # hydrostatic
+])
+def test_measures_of_tiny_and_huge_tensors_are_the_unit_tensors_scaled(unit, vm, s1, signed, scale):
+    """Every measure is positively homogeneous of degree one: far below or above any stress
+    in Pa (where the fast forms' squares and cubes underflow or overflow) it still is."""
+    tensor = np.array(unit) * scale
+    assert von_mises(tensor) == pytest.approx(vm * scale, rel=1e-12, abs=0)
+    assert max_principal(tensor) == pytest.approx(s1 * scale, rel=1e-12, abs=1e-15 * scale)
+    assert signed_von_mises(tensor) == pytest.approx(signed * scale, rel=1e-12, abs=0)
+    assert principal_stresses(tensor)[0] == pytest.approx(s1 * scale, rel=1e-12, abs=1e-15 * scale)
+    forces = np.array([[scale]])            # the fused kernel, the tensor as one unit-load case
+    assert superposed_measure(np.array(unit)[None, None], forces, "signed_von_mises")[0, 0] == pytest.approx(
+        signed * scale, rel=1e-12, abs=0)
+
+
 def test_vectorised_over_leading_axes():
     tensors = np.random.default_rng(2).normal(size=(4, 5, 6))
     flat = principal_stresses(tensors.reshape(-1, 6)).reshape(4, 5, 3)
@@ -102,9 +124,9 @@ def assert_signed_von_mises_like_lapack(tensors):
     largest magnitude wherever |s1| and |s3| differ by more than round-off (1e-11 of the
     largest, against LAPACK's ~1e-15); ties may take either sign."""
     s = np.linalg.eigvalsh(np.array([as_matrix(t) for t in tensors]))
-    vm = np.sqrt(((s[:, 0] - s[:, 1]) ** 2 + (s[:, 1] - s[:, 2]) ** 2
-                  + (s[:, 2] - s[:, 0]) ** 2) / 2)
     size = np.abs(s).max(axis=1)
+    u = s / np.where(size > 0, size, 1.0)[:, None]     # at unit size: tiny tensors' squares do not underflow
+    vm = size * np.sqrt(((u[:, 0] - u[:, 1]) ** 2 + (u[:, 1] - u[:, 2]) ** 2 + (u[:, 2] - u[:, 0]) ** 2) / 2)
     signed = signed_von_mises(tensors)
     np.testing.assert_allclose(np.abs(signed), vm, rtol=0, atol=1e-9 * max(size.max(), 1.0))
     clear = np.abs(np.abs(s[:, 2]) - np.abs(s[:, 0])) > 1e-11 * size
