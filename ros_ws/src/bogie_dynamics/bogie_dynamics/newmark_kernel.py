@@ -13,6 +13,15 @@ vehicle part constant, track part phi_j^T H phi_l with H the rail-mode part of t
 inverses), solved by Newton with backtracking to |d delta| <= tol. Then x = x0 + K_eff^-1 G P and
 a, v from the Newmark relations. Everything is O(N) per step (no dense solve).
 
+The track part of S depends on the window travel s alone (the contacts keep their spacing, H
+is constant): ``compliance_table`` evaluates it and its derivative once per simulator at
+``COMPLIANCE_NODES_PER_BAY`` nodes per sleeper bay over two bays (s < L_s + v dt), and each step
+interpolates it by cubic Hermite (error ~ (h k_max)^4 / 384 of the highest mode's share,
+k_max = 2 N_m pi / L). At 256 nodes the interpolation is within the round-off of the direct
+sum (6e-9 of S: the static correction's closed form cancels ~8 digits of the kept modes),
+and the step does not pay the 4 (H phi) products and 10 dot products over the rail slots
+(about a third of its cost).
+
 Static correction of the truncated rail modes (mode-acceleration method; e.g. Craig & Kurdila,
 Fundamentals of Structural Dynamics, 2nd ed., sec. 14.3; Dickens, Nakagawa & Wittbrodt, "A
 critique of mode acceleration and modal truncation augmentation methods", J. Sound Vib. 200,
@@ -38,6 +47,9 @@ from numba import njit
 
 LAW_HERTZ = 0
 LAW_LINEAR = 1
+# Nodes per sleeper bay of travel of the tabulated contact compliance (``compliance_table``):
+# at 256 the cubic Hermite interpolation is within the round-off of the direct sum (module docstring).
+COMPLIANCE_NODES_PER_BAY = 256
 
 
 @njit(cache=True, inline="always")
@@ -237,6 +249,59 @@ def _truncated_flexibility(phi, winv, kn0, x_ref, s, tail, r, R):
             R[l, j] = acc
 
 
+@njit(cache=True, inline="always")
+def _cosine_series_4_slope(t):
+    """F'(t), the derivative of ``_cosine_series_4``."""
+    return -math.pi ** 2 * t / 6.0 + math.pi * t * t / 4.0 - t * t * t / 12.0
+
+
+@njit(cache=True)
+def compliance_table(kn0, x_ref, nm, mode_index, n_of_slot, tH, tail, r, h, table):
+    """table[i, 0] = C(s_i), table[i, 1] = h C'(s_i) at s_i = i h: the track part of the contact
+    compliance C(s) = phi(s)^T tH phi(s) + tail * full series [m/N] (module docstring) with the
+    contacts at x_ref + s, and its derivative (d phi_n / ds = n kn0 psi_n; d/ds of the full
+    series = -kn0 F'(a + b)), for ``compliance_at``."""
+    nc = x_ref.shape[0]
+    nb = tH.shape[2]
+    phi = np.zeros((nc, r, nb))
+    psi = np.zeros((nc, r, nb))
+    u = np.zeros((nc, r, nb))
+    for i in range(table.shape[0]):
+        s = i * h
+        _mode_shapes(kn0, x_ref, s, nm, mode_index, phi, psi)
+        for j in range(nc):
+            for p in range(r):
+                for k in range(nb):
+                    u[j, p, k] = tH[p, 0, k] * phi[j, 0, k]
+                for q in range(1, r):
+                    for k in range(nb):
+                        u[j, p, k] += tH[p, q, k] * phi[j, q, k]
+        for j in range(nc):
+            for l in range(j, nc):
+                a, b = kn0 * (x_ref[j] + s), kn0 * (x_ref[l] + s)
+                c = _dot_slots(phi[j], u[l], r) + tail * _full_series(a, b)
+                slope = -tail * kn0 * _cosine_series_4_slope(a + b)
+                for p in range(r):
+                    for k in range(nb):
+                        w = n_of_slot[p, k] * kn0
+                        slope += w * (psi[j, p, k] * u[l, p, k] + u[j, p, k] * psi[l, p, k])
+                table[i, 0, j, l] = table[i, 0, l, j] = c
+                table[i, 1, j, l] = table[i, 1, l, j] = h * slope
+
+
+@njit(cache=True, inline="always")
+def compliance_at(table, inv_h, s, j, l):
+    """C_jl(s) by cubic Hermite interpolation of ``compliance_table`` (values and slopes at the
+    two nodes around s)."""
+    x = s * inv_h
+    i = min(int(x), table.shape[0] - 2)
+    t = x - i
+    t2 = t * t
+    t3 = t2 * t
+    return ((2.0 * t3 - 3.0 * t2 + 1.0) * table[i, 0, j, l] + (t3 - 2.0 * t2 + t) * table[i, 1, j, l]
+            + (3.0 * t2 - 2.0 * t3) * table[i + 1, 0, j, l] + (t3 - t2) * table[i + 1, 1, j, l])
+
+
 @njit(cache=True)
 def _equilibrium_accelerations(xv, vv, av, xt, vt, at, P, phi, vM, vK, vC, vF, wheel_dof,
                                tM, tK, tC, r, nc, vehicle_active):
@@ -305,7 +370,7 @@ def _shift_window(xt, vt, TqT, Q, mode_index, nm, ns, r, qbuf, qnew, pbuf, pnew)
 @njit(cache=True)
 def run_chunk(n_steps, dt, speed,
               vBM, vBC, vx_grav, vW, vS, wheel_dof, vM, vK, vC, vF, conn, kspr, cspr, vehicle_active,
-              tBM, tBC, tKinv, tH, winv, tail, tM, tK, tC, mode_index, kn0, rot_c, rot_s,
+              tBM, tBC, tKinv, ctable, inv_h, winv, tail, tM, tK, tC, mode_index, kn0, rot_c, rot_s,
               x_ref, spacing, TqT, Q, r,
               law, ch, klin, tol, max_iter, prescribed, P_given,
               xv, vv, av, xt, vt, at, s_arr, P, delta, phi, psi,
@@ -318,8 +383,9 @@ def run_chunk(n_steps, dt, speed,
     the blocks are contiguous; mode n sits at flat index mode_index[n] = slot * nb + block, the
     rail slots are the first r rows. The mode shapes at the contacts (phi, psi: (nc, r, nb)) are
     kept in the same layout and rotated by the travel of one step (exactly re-seeded at every
-    window move and every 1024 steps). ``tH``, ``winv``, ``tail``: the static correction of the
-    modes left out (module docstring; ``tail`` = 0 and ``winv`` = 0 without it)."""
+    window move and every 1024 steps). ``ctable``, ``inv_h``: the track's contact compliance
+    (``compliance_table``, node spacing 1 / inv_h). ``winv``, ``tail``: the static correction of
+    the modes left out (module docstring; ``tail`` = 0 and ``winv`` = 0 without it)."""
     nv = xv.shape[0]
     b, nb = xt.shape[0], xt.shape[1]
     nm = mode_index.shape[0]
@@ -334,7 +400,6 @@ def run_chunk(n_steps, dt, speed,
     x0t = np.empty((b, nb))
     yt = np.empty((b, nb))
     zt = np.empty((b, nb))
-    u = np.empty((nc, r, nb))
     g = np.empty((r, nb))
     S = np.empty((nc, nc))
     d0 = np.empty(nc)
@@ -379,15 +444,8 @@ def run_chunk(n_steps, dt, speed,
         else:
             _advance_mode_shapes(phi, psi, rot_c, rot_s)
         for j in range(nc):
-            for p in range(r):
-                for k in range(nb):
-                    u[j, p, k] = tH[p, 0, k] * phi[j, 0, k]
-                for q in range(1, r):
-                    for k in range(nb):
-                        u[j, p, k] += tH[p, q, k] * phi[j, q, k]
-        for j in range(nc):
             for l in range(j, nc):
-                acc = _dot_slots(phi[j], u[l], r) + tail * _full_series(kn0 * (x_ref[j] + s), kn0 * (x_ref[l] + s))
+                acc = compliance_at(ctable, inv_h, s, j, l)
                 if vehicle_active:
                     acc += vS[j, l]
                 S[j, l] = acc

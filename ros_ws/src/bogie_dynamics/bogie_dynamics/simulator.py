@@ -162,12 +162,17 @@ class Simulator:
         H = Kinv[:t.rail_slots, :t.rail_slots].copy()
         for p in range(t.rail_slots):
             H[p, p] -= winv[p]
-        self._t = dict(BM=slot_major(kinv_t @ Mt), BC=slot_major(kinv_t @ t.damping), Kinv=Kinv, H=H, winv=winv,
-                       tail=tail, K=slot_major(t.stiffness), C=slot_major(t.damping), M=np.ascontiguousarray(t.mass.T),
-                       index=index, TqT=np.ascontiguousarray(t.shift.T))
-        # rotation of the mode shapes at the contacts by one step's travel (block layout)
         n_of_slot = np.zeros((t.rail_slots, t.n_blocks))
         n_of_slot[t.mode_slot, t.mode_block] = np.arange(1, t.n_modes + 1)
+        # the track's contact compliance over two sleeper bays of travel (the window moves after one)
+        h = t.sleeper_spacing_m / nk.COMPLIANCE_NODES_PER_BAY
+        ctable = np.zeros((2 * nk.COMPLIANCE_NODES_PER_BAY + 2, 2, self.n_contacts, self.n_contacts))
+        nk.compliance_table(math.pi / t.length_m, self.x_ref, t.n_modes, index, n_of_slot, H, tail, t.rail_slots,
+                            h, ctable)
+        self._t = dict(BM=slot_major(kinv_t @ Mt), BC=slot_major(kinv_t @ t.damping), Kinv=Kinv, ctable=ctable,
+                       inv_h=1.0 / h, winv=winv, tail=tail, K=slot_major(t.stiffness), C=slot_major(t.damping),
+                       M=np.ascontiguousarray(t.mass.T), index=index, TqT=np.ascontiguousarray(t.shift.T))
+        # rotation of the mode shapes at the contacts by one step's travel (block layout)
         angle = n_of_slot * math.pi / t.length_m * self.speed * dt
         self._t["rot_c"], self._t["rot_s"] = np.cos(angle), np.sin(angle)
 
@@ -286,7 +291,8 @@ class Simulator:
                      v["BM"], v["BC"], v["xg"], v["W"], v["S"], WHEEL_DOFS[:nc].astype(np.int64),
                      vm.mass, vm.stiffness, vm.damping, vm.gravity_force, vm.connectivity,
                      vm.spring_stiffness, vm.spring_damping, self.vehicle_active,
-                     t["BM"], t["BC"], t["Kinv"], t["H"], t["winv"], t["tail"], t["M"], t["K"], t["C"], t["index"],
+                     t["BM"], t["BC"], t["Kinv"], t["ctable"], t["inv_h"], t["winv"], t["tail"],
+                     t["M"], t["K"], t["C"], t["index"],
                      math.pi / self.blocks.length_m, t["rot_c"], t["rot_s"],
                      self.x_ref, self.blocks.sleeper_spacing_m, t["TqT"], self.blocks.dst,
                      self.blocks.rail_slots,

@@ -97,6 +97,32 @@ def test_truncated_flexibility_equals_the_sum_of_the_modes_left_out():
     np.testing.assert_array_equal(off, 0.0)
 
 
+def test_tabulated_contact_compliance_equals_the_direct_sum():
+    """The kernel interpolates the track's contact compliance C(s) = G^T K_eff^-1 G + R(s)
+    (rail part of the Newmark block inverses at the contacts, plus the static flexibility of
+    the modes left out) from a table over two sleeper bays of travel. Against the sum written
+    out from the dense blocks (numpy inverse of K + 4/dt^2 M + 2/dt C, mode shapes by np.sin)
+    at 40 positions between the nodes: within 2e-8 of its largest entry (found 6e-9, the
+    round-off of the direct sums, R cancelling ~8 digits (test above); 32 nodes per bay give
+    5e-7, 8 give 1e-4)."""
+    from bogie_dynamics import newmark_kernel as nk
+    from bogie_dynamics.track import mode_shapes
+
+    cfg = bd.default_config()
+    sim = bd.Simulator(cfg, 20.0)
+    t, dt = sim.blocks, cfg.solver.time_step_s
+    keff = t.stiffness + (4 / dt ** 2) * t.mass[..., None] * np.eye(t.block_size) + (2 / dt) * t.damping
+    kinv = np.linalg.inv(keff)
+    same = t.mode_block[:, None] == t.mode_block[None, :]
+    rail = np.where(same, kinv[t.mode_block[:, None], t.mode_slot[:, None], t.mode_slot[None, :]], 0.0)
+    for s in np.random.default_rng(5).uniform(0, 2 * t.sleeper_spacing_m, 40):
+        phi = mode_shapes(t, sim.x_ref + s)
+        direct = phi @ rail @ phi.T + sim.truncated_flexibility(s)
+        table = np.array([[nk.compliance_at(sim._t["ctable"], sim._t["inv_h"], s, j, l) for l in range(4)]
+                          for j in range(4)])
+        np.testing.assert_allclose(table, direct, rtol=0, atol=2e-8 * np.abs(direct).max())
+
+
 @pytest.mark.parametrize("offset_m", [0.0, 0.1, 0.2725])
 def test_static_correction_brings_300_modes_to_the_deflection_of_3000(offset_m):
     """Static rail deflection under a 100 kN wheel: 300 modes plus the static correction are
