@@ -46,7 +46,7 @@ from bogie_bringup.fleet.engine import make_cluster, run
 from bogie_bringup.fleet.work import StressSetup
 from bogie_bringup.life_cli import FORCE_TOPIC, fatigue_monitor, feed_bag, stress_source
 from bogie_bringup.run_cli import default_config
-from bogie_common.bag_reading import read_messages
+from bogie_recording.bag_reader import read_messages
 from bogie_fatigue.rainflow import StreamingRainflow
 from bogie_stress import UnitStressTable
 from bogie_stress.pytest_plugin import DAMAGING_SN
@@ -213,7 +213,7 @@ def main() -> None:
 
         ours = decode_rate(every_bag, numpy_arrays=True)
         peer = decode_rate(every_bag[:1], numpy_arrays=False)
-        print(f"\nbag decoding, one process:  bogie_common.cdr {ours:8.1f} MB/s   mcap-ros2-support "
+        print(f"\nbag decoding, one process:  bogie_recording.cdr {ours:8.1f} MB/s   mcap-ros2-support "
               f"{peer:6.1f} MB/s   ratio {ours / peer:5.1f}x   {verdict(ours, TARGETS['decode_mb_s'])}   "
               f"{load()}", flush=True)
 

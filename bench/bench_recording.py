@@ -88,7 +88,7 @@ def live_config(work: Path, sim_s: float, recorder: dict, pacing: str = "wall_cl
 def volume(work: Path, sim_s: float) -> Path:
     """Returns the live configuration's bag."""
     from bogie_bringup.life_cli import life
-    from bogie_bringup.recording.bag_cli import bag_info
+    from bogie_recording.bag_cli import bag_info
     from bogie_bringup.run_cli import run_graph
 
     print(f"== volume: default live configuration, {sim_s:g} s paced to wall-clock time")
@@ -237,7 +237,7 @@ def soak(work: Path, hours: float, split_size_bytes: int, with_stress: bool = Fa
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.parameter import Parameter
 
-    from bogie_bringup.recorder_node import RecorderNode
+    from bogie_recording.recorder_node import RecorderNode
     from bogie_common.qos import BLOCK_QOS, STATE_QOS
     from bogie_common.testing import next_domain_id, spin_until
 

@@ -116,7 +116,7 @@ def _force_bag(folder, blocks: int, type_name="bogie_msgs/msg/ForceBlock"):
     from diagnostic_msgs.msg import DiagnosticArray
     from rclpy.serialization import serialize_message
 
-    from bogie_bringup.recording import BagWriter, RecordingSettings, TopicInfo, full_message_definition
+    from bogie_recording import BagWriter, RecordingSettings, TopicInfo, full_message_definition
 
     writer = BagWriter(str(folder), RecordingSettings(chunk_size_bytes=4096))  # a chunk per block
     writer.add_topic(TopicInfo("/bogie/forces", type_name, full_message_definition(type_name), True))

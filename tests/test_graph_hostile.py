@@ -144,7 +144,7 @@ def test_a_dirty_bag_gives_the_same_damage_replayed_and_offline(ros_domain_id, t
     from rclpy.serialization import serialize_message
 
     from bogie_bringup.life_cli import life
-    from bogie_bringup.recording import BagWriter, TopicInfo, full_message_definition
+    from bogie_recording import BagWriter, TopicInfo, full_message_definition
     from bogie_bringup.run_cli import run_graph
 
     clean = clean_forces()

@@ -121,7 +121,7 @@ def test_bogie_run_processes_finishes_like_one_process_with_the_same_damage(ros_
     processes. It ends when every block has reached every node, as in one process: all 20
     blocks accepted without a gap, every one of them in the bag, the fatigue node's
     checkpoint written on the way out, and the damage of the one-process run."""
-    from bogie_bringup.recording import read_messages
+    from bogie_recording import read_messages
     from bogie_bringup.run_cli import run_graph
     from bogie_fatigue import checkpoint
 

@@ -28,7 +28,7 @@ from bogie_msgs.msg import ForceBlock  # noqa: E402
 from rclpy.serialization import serialize_message  # noqa: E402
 
 from bogie_bringup.life_cli import life  # noqa: E402
-from bogie_bringup.recording import BagWriter, TopicInfo, full_message_definition  # noqa: E402
+from bogie_recording import BagWriter, TopicInfo, full_message_definition  # noqa: E402
 from bogie_fatigue import checkpoint  # noqa: E402
 
 RESTARTS = 10

@@ -6,7 +6,7 @@ from __future__ import annotations
 import yaml
 
 from bogie_bringup.graph import Graph
-from bogie_bringup.recording import read_messages
+from bogie_recording import read_messages
 
 DURATION_S = 2.0  # the short configs of conftest.py
 

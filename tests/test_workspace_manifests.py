@@ -14,6 +14,10 @@ its rosdep key through ``ros_ws/rosdep_keys.yaml``, and compares with the manife
   ``pip-only (no rosdep key): ...`` comment and pinned in requirements/constraints.txt.
 
 setup.py globs that match no file are reported too (dead ``config/*.yaml`` patterns).
+
+The packages stand in layers (``LAYERS``, bottom first): a package's code, its tests and its
+package.xml name only packages below it, so the dependency direction is strictly downward and
+colcon's build order has no cycle.
 """
 from __future__ import annotations
 
@@ -213,6 +217,24 @@ def setup_globs(package_dir: Path) -> list[str]:
 
 PACKAGES = sorted(p.parent.name for p in SRC.glob("*/package.xml"))
 
+#: The workspace's packages, bottom first: each may import (code and tests) and declare only the
+#: packages before it. bogie_common (node helpers, no interfaces) is below bogie_msgs, whose test
+#: uses its fixtures; bogie_recording (writer, the one reader) below everything that reads bags.
+LAYERS = ("bogie_common", "bogie_msgs", "bogie_recording", "bogie_fatigue", "bogie_stress",
+          "bogie_dynamics", "bogie_dashboard", "bogie_bringup")
+
+
+def upward_dependencies(package_dir: Path, layers: tuple[str, ...] = LAYERS) -> list[str]:
+    """Workspace packages that ``package_dir`` imports or declares from its own layer or above."""
+    rank = {name: index for index, name in enumerate(layers)}
+    own = rank[package_dir.name]
+    imports = package_imports(package_dir, set(layers))
+    manifest = read_manifest(package_dir / "package.xml")
+    used = {f"import {name} ({where})": name for where, names in (("code", imports.code), ("tests", imports.tests))
+            for name in names if name in rank}
+    used |= {f"<{tag}>{key}": key for tag, keys in manifest.tags.items() for key in keys if key in rank}
+    return sorted(what for what, name in used.items() if rank[name] >= own and name != package_dir.name)
+
 
 @pytest.mark.parametrize("package", PACKAGES)
 def test_package_xml_declares_what_the_package_imports(package):
@@ -225,6 +247,32 @@ def test_package_xml_declares_what_the_package_imports(package):
 def test_every_setup_glob_matches_a_file(package):
     dead = [p for p in setup_globs(SRC / package) if not list((SRC / package).glob(p))]
     assert not dead, f"{package}/setup.py: patterns that match no file: {dead}"
+
+
+def test_the_layers_name_every_package():
+    assert sorted(LAYERS) == PACKAGES, "tests/test_workspace_manifests.py LAYERS: add or remove a package"
+
+
+@pytest.mark.parametrize("package", PACKAGES)
+def test_dependencies_point_only_downward(package):
+    upward = upward_dependencies(SRC / package)
+    assert not upward, (f"{package} depends on packages of its layer or above (LAYERS: {' < '.join(LAYERS)}): "
+                        f"{upward}")
+
+
+def test_the_layer_check_finds_an_upward_import(tmp_path):
+    """A lower package whose code imports the top package, and whose test and package.xml name
+    a middle one, is reported three times; its import of the bottom package is not."""
+    package = tmp_path / "low"
+    (package / "low").mkdir(parents=True)
+    (package / "test").mkdir()
+    (package / "package.xml").write_text(
+        "<package format='3'><name>low</name><exec_depend>base</exec_depend><test_depend>middle</test_depend>"
+        "<export><build_type>ament_python</build_type></export></package>")
+    (package / "low" / "core.py").write_text("import base.helpers\nfrom top.cli import main\n")
+    (package / "test" / "test_core.py").write_text("import middle\n")
+    assert upward_dependencies(package, ("base", "low", "middle", "top")) == [
+        "<test_depend>middle", "import middle (tests)", "import top (code)"]
 
 
 def test_pip_only_imports_are_pinned_requirements():

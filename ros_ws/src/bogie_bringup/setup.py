@@ -9,7 +9,6 @@ setup(
     name=PACKAGE,
     version="0.1.0",
     packages=find_packages(exclude=["test"]),
-    package_data={PACKAGE: ["dashboard/assets/*"]},
     data_files=[
         ("share/ament_index/resource_index/packages", ["resource/" + PACKAGE]),
         ("share/" + PACKAGE, ["package.xml"]),
@@ -19,9 +18,8 @@ setup(
     install_requires=["setuptools"],
     extras_require={"test": ["pytest"]},  # colcon test runs pytest on test/
     zip_safe=False,
-    description="Graph runner, MCAP recorder, dashboard, configuration files and the bogie command line.",
+    description="The bogie command line, the graph runner, configuration and launch files, the demo and its "
+                "report, bogie life and bogie fleet.",
     license="Apache-2.0",
-    entry_points={"console_scripts": ['bogie = bogie_bringup.cli:main',
-                                      'recorder_node = bogie_bringup.recorder_node:main',
-                                      'dashboard_node = bogie_bringup.dashboard_node:main']},
+    entry_points={"console_scripts": ['bogie = bogie_bringup.cli:main']},
 )

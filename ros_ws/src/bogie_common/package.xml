@@ -3,17 +3,14 @@
 <package format="3">
   <name>bogie_common</name>
   <version>0.1.0</version>
-  <description>What the bogie nodes share: the QoS profiles of docs/conventions.md, the console entry point that runs a node, the thread pool the compiled kernels share their channels out over, and the one tolerant MCAP bag reader (CDR arrays decoded straight into numpy).</description>
+  <description>What the bogie nodes share: the QoS profiles of docs/conventions.md, the console entry point that runs a node, the thread pool the compiled kernels share their channels out over.</description>
   <maintainer email="maintainers@bogie-fatigue.invalid">bogie-fatigue maintainers</maintainer>
   <license>Apache-2.0</license>
 
   <exec_depend>rclpy</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
-  <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
-  <exec_depend>mcap-ros2-support</exec_depend>
-  <!-- pip-only (no rosdep key): mcap zstandard -->
 
   <test_depend>std_msgs</test_depend>
   <test_depend>python3-pytest</test_depend>

@@ -22,7 +22,7 @@ SUBCOMMAND_MODULES = (
     "bogie_bringup.life_cli",
     "bogie_bringup.fleet.cli",
     "bogie_bringup.demo",
-    "bogie_bringup.recording.bag_cli",
+    "bogie_recording.bag_cli",
 )
 
 

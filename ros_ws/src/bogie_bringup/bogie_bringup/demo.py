@@ -36,13 +36,13 @@ from pathlib import Path
 
 import numpy as np
 import yaml
+from bogie_recording import block_array, read_messages
 
 from . import thesis_comparison as tc
 from .builtin_frame import builtin_hotspot_table
 from .damage_table import damage_history, format_table, hotspot_name, rows_from_state, worst
 from .methods import add_argument as add_method_argument
 from .methods import node_parameters_with
-from .recording.bag_reader import block_array, read_messages
 from .report import (ReportSection, plot_damage_over_distance, plot_forces, plot_rainflow_histogram,
                      plot_sn_curve, plot_stress, write_html_report)
 from .run_cli import run_graph

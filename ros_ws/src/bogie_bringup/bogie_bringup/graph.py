@@ -43,8 +43,8 @@ NODE_CLASSES = {
     "replay_node": "bogie_dynamics.replay_node:ReplayNode",
     "stress_node": "bogie_stress.stress_node:StressNode",
     "fatigue_node": "bogie_fatigue.fatigue_node:FatigueNode",
-    "recorder_node": "bogie_bringup.recorder_node:RecorderNode",
-    "dashboard_node": "bogie_bringup.dashboard_node:DashboardNode",
+    "recorder_node": "bogie_recording.recorder_node:RecorderNode",
+    "dashboard_node": "bogie_dashboard.dashboard_node:DashboardNode",
 }
 
 

@@ -33,6 +33,7 @@ from types import SimpleNamespace
 import numpy as np
 from bogie_common.parameters import with_defaults
 from bogie_common.stream_integrity import LegacyRuns, SequenceTracker
+from bogie_recording import bag_files, block_array, iter_records, read_messages
 
 from .builtin_frame import BUILTIN, DEFAULT_FE_DIR, builtin_hotspot_table
 from .damage_table import FIELDS, print_state
@@ -40,8 +41,6 @@ from .graph import check_config
 from .methods import add_argument as add_method_argument
 from .methods import method_overrides
 from .params_file import node_parameters
-from .recording import block_array, iter_records, read_messages
-from .recording.bag_reader import bag_files
 
 FORCE_TOPIC = "/bogie/forces"
 DEFAULT_FRAME_DIR = "build/life"

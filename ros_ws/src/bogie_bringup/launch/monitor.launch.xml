@@ -44,11 +44,11 @@
       <param from="$(var params_file)"/>
     </node>
 
-    <node pkg="bogie_bringup" exec="recorder_node" name="recorder_node" if="$(var record)">
+    <node pkg="bogie_recording" exec="recorder_node" name="recorder_node" if="$(var record)">
       <param from="$(var params_file)"/>
     </node>
 
-    <node pkg="bogie_bringup" exec="dashboard_node" name="dashboard_node" if="$(var dashboard)">
+    <node pkg="bogie_dashboard" exec="dashboard_node" name="dashboard_node" if="$(var dashboard)">
       <param from="$(var params_file)"/>
     </node>
   </group>

@@ -40,7 +40,7 @@
     </include>
   </group>
 
-  <node pkg="bogie_bringup" exec="recorder_node" name="recorder_node" if="$(var record)">
+  <node pkg="bogie_recording" exec="recorder_node" name="recorder_node" if="$(var record)">
     <param from="$(var params_file)"/>
   </node>
 </launch>

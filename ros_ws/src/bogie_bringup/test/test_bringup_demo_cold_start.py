@@ -16,7 +16,7 @@ pytest.importorskip("rclpy", reason="ROS 2 (rclpy) is not on the path: source en
 
 from bogie_bringup import demo  # noqa: E402
 from bogie_bringup.params_file import node_parameters  # noqa: E402
-from bogie_bringup.recording.bag_reader import read_messages  # noqa: E402
+from bogie_recording.bag_reader import read_messages  # noqa: E402
 
 LATE_S = 1.5  # the fatigue node publishes at 4 Hz and keeps alive every 1 s
 

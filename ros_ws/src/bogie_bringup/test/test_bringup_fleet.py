@@ -15,7 +15,7 @@ from bogie_bringup.fleet.inputs import expand, identify
 from bogie_bringup.fleet.ledger import Ledger
 from bogie_bringup.fleet.work import StressSetup, count_bag
 from bogie_bringup.life_cli import fatigue_monitor
-from bogie_common.bag_reading import read_messages
+from bogie_recording.bag_reader import read_messages
 from bogie_fatigue.rainflow import StreamingRainflow
 
 DT = 1e-3

@@ -18,7 +18,7 @@ from rclpy.serialization import serialize_message  # noqa: E402
 
 from bogie_bringup.cli import main as bogie  # noqa: E402
 from bogie_bringup.life_cli import fatigue_monitor  # noqa: E402
-from bogie_bringup.recording import (BagWriter, TopicInfo, full_message_definition,  # noqa: E402
+from bogie_recording import (BagWriter, TopicInfo, full_message_definition,  # noqa: E402
                                      starts_with_header, type_description_hash)
 
 N_HOT, N_SAMPLES, DT = 3, 200, 1e-3

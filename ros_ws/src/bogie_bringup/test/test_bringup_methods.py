@@ -19,7 +19,7 @@ pytest.importorskip("rclpy", reason="ROS 2 (rclpy) is not on the path: source en
 
 from bogie_bringup.cli import main as bogie  # noqa: E402
 from bogie_bringup.methods import method_overrides, with_method  # noqa: E402
-from bogie_bringup.recording.bag_reader import block_array, read_messages  # noqa: E402
+from bogie_recording.bag_reader import block_array, read_messages  # noqa: E402
 
 SAMPLE = Path(__file__).resolve().parents[4] / "bags" / "samples" / "indentation_50kmh"
 

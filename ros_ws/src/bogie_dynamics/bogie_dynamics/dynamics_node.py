@@ -25,6 +25,7 @@ from rosgraph_msgs.msg import Clock
 
 from bogie_common import topics
 from bogie_common.diagnostics import OK, Diagnostics
+from bogie_common.forwarding import forwarded
 from bogie_common.node_main import run_node
 from bogie_common.node_parameters import declare_parameters
 from bogie_common.parameters import ParameterSpec
@@ -102,9 +103,7 @@ class DynamicsNode(Node):
         total = int(round(self.duration_s / self.source.dt))
         return min(self.block_size, total - self.source.left.steps)
 
-    @property
-    def blocks_published(self) -> int:
-        return self.sequence
+    blocks_published = forwarded("sequence")
 
     @property
     def total_distance_m(self) -> float | None:

@@ -8,7 +8,7 @@ units, non-numeric or non-finite values, non-increasing time, gaps (a step diffe
 first step by more than ``gap_tolerance`` of it) and unknown channel names.
 
 Both readers stream: memory is one block, whatever the file size. MCAP files and bag folders are
-read by the project's one tolerant reader, ``bogie_common.bag_reading``. Blocks from MCAP keep
+read by the project's one tolerant reader, ``bogie_recording.bag_reader``. Blocks from MCAP keep
 their recorded stream identity (source name, run id, sequence; bogie_common.stream_integrity),
 so a replay is judged by the same rules as the live run.
 """
@@ -159,10 +159,10 @@ def read_mcap_blocks(path: str | Path, topic: str = FORCE_TOPIC, channel_map: Ma
                      allowed: Sequence[str] | None = FORCE_CHANNELS) -> Iterator[ForceBlock]:
     """Stream the ForceBlock messages of ``topic`` from an MCAP file or a rosbag2 bag folder
     (its files in ``metadata.yaml``'s order) with the project's one reader,
-    ``bogie_common.bag_reading`` (the message layout is taken from the file's schema, the
+    ``bogie_recording.bag_reader`` (the message layout is taken from the file's schema, the
     arrays straight from the CDR payload, so no ROS installation is needed). A file cut
     short is read up to its last complete chunk, with a RuntimeWarning naming it."""
-    from bogie_common.bag_reading import RecordingError, read_messages
+    from bogie_recording.bag_reader import RecordingError, read_messages
 
     count = 0
     try:

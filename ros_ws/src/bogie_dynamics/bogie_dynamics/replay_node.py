@@ -31,6 +31,7 @@ from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 
 from bogie_common import topics
+from bogie_common.forwarding import forwarded
 from bogie_common.node_main import run_node
 from bogie_common.node_parameters import declare_parameters
 from bogie_common.parameters import ParameterSpec
@@ -127,9 +128,7 @@ class ReplayNode(Node):
             return BlockId(self.get_fully_qualified_name(), self.csv_run, self.sequence)
         return self._ids.block_id(block.source_name, block.run_id, block.sequence)
 
-    @property
-    def blocks_published(self) -> int:
-        return self.sequence
+    blocks_published = forwarded("sequence")
 
     def _tick(self) -> None:
         burst = 0

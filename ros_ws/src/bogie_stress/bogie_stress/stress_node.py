@@ -24,6 +24,7 @@ import uuid
 from bogie_common.channel_threads import resolve_threads
 from bogie_common import topics
 from bogie_common.diagnostics import ERROR, WARN, Diagnostics
+from bogie_common.forwarding import forwarded
 from bogie_common.message_arrays import set_array, typed_array
 from bogie_common.node_main import run_node
 from bogie_common.node_parameters import declare_parameters
@@ -85,26 +86,15 @@ class StressNode(Node):
                                f"channels {list(self.table.channels)}, measure {self.measure}, "
                                f"{self.threads} threads, run {self.run_id}")
 
-    @property
-    def blocks_accepted(self) -> int:
-        return self.stage.blocks_accepted
-
-    @property
-    def blocks_rejected(self) -> int:
-        return self.stage.blocks_rejected
-
-    @property
-    def sequence_gaps(self) -> int:
-        return self.stage.tracker.gaps
+    blocks_accepted = forwarded("stage.blocks_accepted")
+    blocks_rejected = forwarded("stage.blocks_rejected")
+    sequence_gaps = forwarded("stage.tracker.gaps")
+    blocks_published = forwarded("_sequence")
 
     @property
     def blocks_received(self) -> int:
         """Force blocks received, accepted or rejected (docs/conventions.md counters)."""
         return self.blocks_accepted + self.blocks_rejected
-
-    @property
-    def blocks_published(self) -> int:
-        return self._sequence
 
     def _on_forces(self, block: ForceBlock) -> None:
         block_id = self._ids.block_id(block.source_name, block.run_id, block.sequence)

@@ -20,8 +20,8 @@ from dataclasses import dataclass
 from datetime import datetime, timezone
 from pathlib import Path
 
-from bogie_common.bag_reading import (IDENTITY_RECORD, METADATA_FILE, RecordingError, bag_files, bag_information,
-                                      read_messages, read_metadata)
+from bogie_recording.bag_reader import (IDENTITY_RECORD, METADATA_FILE, RecordingError, bag_files, bag_information,
+                                       read_messages, read_metadata)
 
 IDENTITY_KEYS = ("vehicle", "bogie", "table_digest")
 FORCE_TOPIC = "/bogie/forces"

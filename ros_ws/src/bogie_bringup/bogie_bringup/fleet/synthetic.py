@@ -36,7 +36,7 @@ def write_bag(bag_dir, forces_n: np.ndarray, dt_s: float, *, block_size: int = 1
 
     from bogie_msgs.msg import ForceBlock
 
-    from ..recording import BagWriter, RecordingSettings, TopicInfo, full_message_definition
+    from bogie_recording import BagWriter, RecordingSettings, TopicInfo, full_message_definition
 
     writer = BagWriter(str(bag_dir), RecordingSettings(custom_data=dict(identity or {})))
     definition = full_message_definition("bogie_msgs/msg/ForceBlock")

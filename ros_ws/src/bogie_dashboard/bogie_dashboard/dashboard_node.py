@@ -1,0 +1,199 @@
+"""ROS 2 node ``dashboard_node``: the live damage dashboard in a browser.
+
+Subscribes to ``/bogie/fatigue_state`` (bogie_msgs/FatigueState), ``/bogie/stress``
+(StressBlock), ``/bogie/forces`` (ForceBlock) and ``/diagnostics``
+(diagnostic_msgs/DiagnosticArray), keeps what the page shows in a bounded
+:class:`~bogie_dashboard.state.DashboardState` and serves the page with
+:class:`~bogie_dashboard.server.DashboardServer`. It publishes its own status
+(URL, open viewers) on ``/diagnostics`` once a second, like every node of the graph.
+
+The fatigue state is subscribed with the state's own QoS (``bogie_common.qos.STATE_QOS``:
+RELIABLE, TRANSIENT_LOCAL, depth 1), so a dashboard that starts after the fatigue node shows
+the latest damage at once. The block and diagnostics subscriptions are best-effort (a viewer
+must never slow the graph down; a best-effort subscription matches reliable and best-effort
+publishers alike).
+
+Parameters (read-only, set at start): ``address`` (default 127.0.0.1), ``port`` (0 picks a
+free port), ``token`` or ``token_file`` (required for a non-loopback address),
+``update_rate_hz`` and ``window_s``. A refused setting ends the program with status 2 and
+a one-line error.
+"""
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+from bogie_common import topics
+from bogie_common.diagnostics import OK, Diagnostics
+from bogie_common.forwarding import forwarded
+from bogie_common.node_main import run_node
+from bogie_common.node_parameters import declare_parameters
+from bogie_common.parameters import ParameterSpec
+from bogie_common.qos import STATE_QOS
+from bogie_common.timers import steady_timer
+from bogie_msgs.msg import FatigueState, ForceBlock, StressBlock
+from diagnostic_msgs.msg import DiagnosticArray
+from rclpy.node import Node
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from . import (DashboardConfigError, DashboardInputError, DashboardServer, DashboardState, DiagnosticEntry,
+               FatigueSummary)
+from .trace_buffer import TraceInputError
+
+_VIEWER_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
+                         reliability=ReliabilityPolicy.BEST_EFFORT)
+
+#: All read-only: the server is built once at start.
+PARAMETERS = (
+    ParameterSpec("address", "127.0.0.1", "Address to listen on. 127.0.0.1 (default) serves this computer only; "
+                             "any other address (e.g. 0.0.0.0 for the train network) requires a token."),
+    ParameterSpec("port", 8765, "TCP port to listen on; 0 picks a free port (see the logged URL).", 0, 65535),
+    ParameterSpec("token", "", "Access token (>= 16 characters of A-Z a-z 0-9 . _ ~ -); when set, every request must "
+                  "carry it (?token=, Authorization: Bearer, X-Access-Token or the cookie). Note that "
+                  "ROS parameters can be read by anyone on the ROS domain: prefer token_file."),
+    ParameterSpec("token_file", "", "File holding the access token (first line), instead of the token parameter."),
+    ParameterSpec("update_rate_hz", 4.0, "Page updates per second (server-sent events).", 0.1, 100.0),
+    ParameterSpec("window_s", 20.0, "Length of the stress and force traces shown [s].", 0.1, 3600.0),
+)
+
+
+def stamp_seconds(stamp) -> float:
+    """A builtin_interfaces/Time as seconds."""
+    return stamp.sec + stamp.nanosec * 1e-9
+
+
+def block_array(values, n_samples: int, n_columns: int, what: str) -> np.ndarray:
+    """A row-major message array as (n_samples, n_columns); a wrong length raises."""
+    data = np.asarray(values, dtype=float)
+    if data.size != n_samples * n_columns:
+        raise DashboardInputError(
+            f"{what}: {data.size} values, expected n_samples ({n_samples}) x {n_columns} columns")
+    return data.reshape(n_samples, n_columns)
+
+
+def fatigue_summary(msg: FatigueState) -> FatigueSummary:
+    """The plain-Python copy of a FatigueState the dashboard library works with."""
+    return FatigueSummary(
+        stamp_s=stamp_seconds(msg.header.stamp), frame_id=msg.header.frame_id,
+        element_ids=list(msg.element_ids), points=list(msg.points), labels=list(msg.labels),
+        damage_closed=list(msg.damage_closed), damage_with_residue=list(msg.damage_with_residue),
+        cycles_counted=list(msg.cycles_counted), max_range_pa=list(msg.max_range_pa),
+        damage_rate_per_km=list(msg.damage_rate_per_km),
+        damage_rate_per_hour=list(msg.damage_rate_per_hour),
+        remaining_life_km=list(msg.remaining_life_km),
+        remaining_life_hours=list(msg.remaining_life_hours),
+        sn_curve=msg.sn_curve, mean_stress_model=msg.mean_stress_model,
+        critical_damage=msg.critical_damage, critical_index=msg.critical_index,
+        elapsed_s=msg.elapsed_s, distance_m=msg.distance_m, last_sequence=msg.last_sequence,
+        blocks_accepted=msg.blocks_accepted, blocks_rejected=msg.blocks_rejected,
+        sequence_gaps=msg.sequence_gaps)
+
+
+def diagnostic_entries(msg: DiagnosticArray) -> list[DiagnosticEntry]:
+    """The statuses of a DiagnosticArray (``level`` is a one-byte ``bytes`` in rclpy)."""
+    return [DiagnosticEntry(
+        name=s.name, level=s.level[0] if isinstance(s.level, (bytes, bytearray)) else int(s.level),
+        message=s.message, hardware_id=s.hardware_id,
+        values=tuple((kv.key, kv.value) for kv in s.values)) for s in msg.status]
+
+
+class DashboardNode(Node):
+    """Subscribes to the graph's outputs and serves them as a live web page (read-only)."""
+
+    PARAMETERS = PARAMETERS
+
+    def __init__(self, node_name: str = "dashboard_node", **node_kwargs):
+        super().__init__(node_name, **node_kwargs)
+        values = declare_parameters(self, self.PARAMETERS)
+        try:
+            token = self._token(values["token"], values["token_file"])
+            self._state = DashboardState(window_s=float(values["window_s"]))
+            self._server = DashboardServer(
+                self._state.snapshot, address=values["address"], port=values["port"], token=token,
+                update_rate_hz=float(values["update_rate_hz"]), log=self.get_logger().debug)
+        except (DashboardConfigError, TraceInputError) as error:
+            self.destroy_node()
+            raise DashboardConfigError(str(error)) from error
+        self.create_subscription(FatigueState, topics.FATIGUE_STATE, self._on_fatigue, STATE_QOS)
+        self.create_subscription(StressBlock, topics.STRESS, self._on_stress, _VIEWER_QOS)
+        self.create_subscription(ForceBlock, topics.FORCES, self._on_forces, _VIEWER_QOS)
+        self.create_subscription(DiagnosticArray, topics.DIAGNOSTICS, self._on_diagnostics, _VIEWER_QOS)
+        self._report = Diagnostics(self)
+        steady_timer(self, 1.0, self._publish_status)
+        self._server.start()
+        protected = " (access token required: open the URL with ?token=<token>)" if token else ""
+        self.get_logger().info(f"dashboard at {self.url}{protected}")
+
+    @staticmethod
+    def _token(token: str, token_file: str) -> str:
+        if token and token_file:
+            raise DashboardConfigError("token, token_file: set one of them, not both")
+        if not token_file:
+            return token
+        try:
+            lines = Path(token_file).read_text(encoding="utf-8").splitlines()
+        except (OSError, UnicodeDecodeError) as error:
+            raise DashboardConfigError(f"token_file: cannot read {token_file}: {error}") from error
+        if not lines or not lines[0].strip():
+            raise DashboardConfigError(f"token_file: {token_file} is empty")
+        return lines[0].strip()
+
+    url = forwarded("_server.url", "The dashboard's URL (without the token); what ``bogie run`` prints.")
+    login_url = forwarded("_server.login_url",
+                          "The URL with ``?token=`` when a token is set (give it to the viewer only).")
+
+    def _warn(self, topic: str, error: Exception) -> None:
+        self.get_logger().warning(f"{topic}: message not shown: {error}", throttle_duration_sec=5.0)
+
+    def _on_fatigue(self, msg: FatigueState) -> None:
+        try:
+            self._state.update_fatigue(fatigue_summary(msg))
+        except DashboardInputError as error:
+            self._warn(topics.FATIGUE_STATE, error)
+
+    def _on_stress(self, msg: StressBlock) -> None:
+        try:
+            data = block_array(msg.data_pa, msg.n_samples, len(msg.element_ids), "StressBlock.data_pa")
+            self._state.add_stress_block(
+                stamp_seconds(msg.header.stamp), msg.sample_period_s, list(msg.element_ids),
+                list(msg.points), list(msg.labels), msg.measure, data, msg.speed_m_s, msg.distance_m)
+        except (DashboardInputError, TraceInputError) as error:
+            self._warn(topics.STRESS, error)
+
+    def _on_forces(self, msg: ForceBlock) -> None:
+        try:
+            data = block_array(msg.data_n, msg.n_samples, len(msg.channel_names), "ForceBlock.data_n")
+            self._state.add_force_block(stamp_seconds(msg.header.stamp), msg.sample_period_s,
+                                        list(msg.channel_names), data, msg.speed_m_s, msg.distance_m)
+        except (DashboardInputError, TraceInputError) as error:
+            self._warn(topics.FORCES, error)
+
+    def _on_diagnostics(self, msg: DiagnosticArray) -> None:
+        self._state.update_diagnostics(diagnostic_entries(msg))
+
+    def _publish_status(self) -> None:
+        """Its URL and what it receives, so that the page's health table is on a topic too."""
+        values = {"url": self.url, "open_viewers": self._server.open_streams,
+                  "update_rate_hz": f"{self._server.update_rate_hz:g}"}
+        for topic, seen in self._state.topics().items():
+            values[f"messages {topic}"] = seen["count"]
+            values[f"age_s {topic}"] = "never" if seen["age_s"] is None else f"{seen['age_s']:.3f}"
+        self._report(OK, self.get_name(), f"serving {self.url}", values, hardware_id="")
+
+    def destroy_node(self) -> None:
+        """Stop the web server (closing every open page's stream), then the node."""
+        server = getattr(self, "_server", None)
+        if server is not None:
+            server.stop()
+            self._server = None
+        super().destroy_node()
+
+
+def main(args=None) -> int:
+    """Entry point of ``ros2 run bogie_dashboard dashboard_node``; exit status 2 on bad parameters."""
+    return run_node(DashboardNode, "dashboard_node", args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,158 @@
+"""dashboard_node in-process (no browser): parameters, start-up policy, topics -> /state.json.
+
+The expected values are the ones this test publishes on the topics; the policy is issue 8's
+(loopback by default, any other address only with a token).
+"""
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import threading
+import urllib.error
+import urllib.request
+
+import pytest
+
+rclpy = pytest.importorskip("rclpy")
+from bogie_msgs.msg import FatigueState, StressBlock  # noqa: E402
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue  # noqa: E402
+from rclpy.executors import SingleThreadedExecutor  # noqa: E402
+from rclpy.parameter import Parameter  # noqa: E402
+
+from bogie_dashboard import DashboardConfigError  # noqa: E402
+from bogie_dashboard.dashboard_node import PARAMETERS, DashboardNode  # noqa: E402
+from bogie_common.qos import STATE_QOS  # noqa: E402
+from bogie_common.testing import wait_for  # noqa: E402
+
+TOKEN = "node-test-token-abcdefghijk"
+
+
+def fatigue_message() -> FatigueState:
+    msg = FatigueState(
+        element_ids=[501, 502], points=["z1", "centroid"], labels=["weld 501", "weld 502"],
+        damage_closed=[1.0e-4, 3.0e-4], damage_with_residue=[1.25e-4, 3.5e-4],
+        cycles_counted=[120.0, 340.5], max_range_pa=[5.5e7, 8.25e7],
+        damage_rate_per_km=[1e-6, 3e-6], damage_rate_per_hour=[1e-4, 3e-4],
+        remaining_life_km=[999875.0, float("inf")], remaining_life_hours=[9998.75, float("inf")],
+        sn_curve="FAT 90", mean_stress_model="Goodman", critical_damage=1.0, critical_index=1,
+        elapsed_s=3600.0, distance_m=100e3, last_sequence=99, blocks_accepted=100,
+        blocks_rejected=2, sequence_gaps=1)
+    msg.header.stamp.sec, msg.header.stamp.nanosec = 3600, 250_000_000
+    msg.header.frame_id = "trailing_bogie"
+    return msg
+
+
+def get_json(url: str, headers: dict | None = None):
+    with urllib.request.urlopen(urllib.request.Request(url, headers=headers or {}), timeout=10) as r:
+        return json.loads(r.read())
+
+
+@pytest.fixture
+def spun(ros_context):
+    """Start nodes in one executor spun in a thread; everything is torn down afterwards."""
+    executor = SingleThreadedExecutor(context=ros_context)
+    nodes = []
+
+    def add(node):
+        nodes.append(node)
+        executor.add_node(node)
+        return node
+
+    thread = threading.Thread(target=executor.spin, daemon=True)
+    thread.start()
+    yield add
+    executor.shutdown()
+    thread.join(timeout=10)
+    for node in nodes:
+        node.destroy_node()
+
+
+def test_parameters_are_declared_read_only_with_descriptions(ros_context, spun):
+    node = spun(DashboardNode(context=ros_context, parameter_overrides=[Parameter("port", value=0)]))
+    descriptors = node.describe_parameters([p.name for p in PARAMETERS])
+    assert {"address", "port", "token", "token_file", "update_rate_hz", "window_s"} <= {p.name for p in PARAMETERS}
+    assert all(d.description and d.read_only for d in descriptors)
+    assert node.get_parameter("address").value == "127.0.0.1"
+    assert node.url == f"http://127.0.0.1:{node._server.port}/"
+
+
+def test_non_loopback_address_without_token_refuses_to_start(ros_context):
+    with pytest.raises(DashboardConfigError, match="requires an access token"):
+        DashboardNode(context=ros_context, parameter_overrides=[Parameter("address", value="0.0.0.0"),
+                                                                Parameter("port", value=0)])
+
+
+def test_the_program_exits_with_status_2_and_one_line_error(ros_domain_id):
+    env = {**os.environ, "ROS_DOMAIN_ID": str(ros_domain_id)}
+    result = subprocess.run(
+        [sys.executable, "-m", "bogie_dashboard.dashboard_node", "--ros-args", "-p", "address:=0.0.0.0"],
+        capture_output=True, text=True, timeout=60, env=env)
+    assert result.returncode == 2
+    assert result.stderr.strip().splitlines()[-1].startswith(
+        "dashboard_node: error: address: '0.0.0.0' is not a loopback address")
+
+
+def test_token_file_protects_every_request(ros_context, spun, tmp_path):
+    token_file = tmp_path / "token"
+    token_file.write_text(TOKEN + "\n")
+    node = spun(DashboardNode(context=ros_context, parameter_overrides=[
+        Parameter("port", value=0), Parameter("token_file", value=str(token_file))]))
+    assert node.login_url == node.url + "?token=" + TOKEN
+    with pytest.raises(urllib.error.HTTPError) as refused:
+        urllib.request.urlopen(node.url + "state.json", timeout=10)
+    assert refused.value.code == 401
+    assert "fatigue" in get_json(node.url + "state.json", {"Authorization": "Bearer " + TOKEN})
+
+
+def test_topics_reach_the_page_state_unchanged(ros_context, spun):
+    node = spun(DashboardNode(context=ros_context, parameter_overrides=[Parameter("port", value=0)]))
+    publisher = spun(rclpy.create_node("publisher", context=ros_context))
+    fatigue_pub = publisher.create_publisher(FatigueState, "/bogie/fatigue_state", STATE_QOS)  # as fatigue_node
+    stress_pub = publisher.create_publisher(StressBlock, "/bogie/stress", 10)
+    diagnostics_pub = publisher.create_publisher(DiagnosticArray, "/diagnostics", 10)
+    recorder = DiagnosticStatus(level=DiagnosticStatus.WARN, name="recorder_node: recording",
+                                message="1 topic(s) not recorded",
+                                values=[KeyValue(key="file_path", value="bags/run/run_0.mcap")])
+    bad_block = StressBlock(element_ids=[501], points=["z1"], labels=["w"], n_samples=3,
+                            sample_period_s=0.01, data_pa=[1.0, 2.0])  # 2 values for 3 samples
+
+    def published_and_shown():
+        fatigue_pub.publish(fatigue_message())
+        diagnostics_pub.publish(DiagnosticArray(status=[recorder]))
+        stress_pub.publish(bad_block)
+        snap = get_json(node.url + "state.json")
+        names = [d["name"] for d in snap["diagnostics"]]
+        return snap if snap["fatigue"] and recorder.name in names and "dashboard_node" in names else None
+
+    snap = wait_for(published_and_shown, what="the published messages in /state.json")
+    f, sent = snap["fatigue"], fatigue_message()
+    assert f["stamp_s"] == 3600.25 and f["frame_id"] == "trailing_bogie"
+    assert f["critical_index"] == 1 and f["critical_damage"] == 1.0
+    assert [h["damage"] for h in f["hotspots"]] == list(sent.damage_with_residue)
+    assert [h["damage_closed"] for h in f["hotspots"]] == list(sent.damage_closed)
+    assert [h["rate_per_km"] for h in f["hotspots"]] == list(sent.damage_rate_per_km)
+    assert [h["life_km"] for h in f["hotspots"]] == [999875.0, "Infinity"]
+    assert [h["label"] for h in f["hotspots"]] == ["weld 501", "weld 502"]
+    assert (f["blocks_accepted"], f["blocks_rejected"], f["sequence_gaps"]) == (100, 2, 1)
+    shown = {d["name"]: d for d in snap["diagnostics"]}
+    assert shown[recorder.name]["level_name"] == "WARN"
+    assert shown[recorder.name]["values"] == [["file_path", "bags/run/run_0.mcap"]]
+    assert ["url", node.url] in shown["dashboard_node"]["values"]
+    assert snap["stress"] is None  # the malformed block was refused
+
+
+def test_a_dashboard_that_joins_late_shows_the_latched_state(ros_context, spun):
+    """The fatigue node publishes with STATE_QOS (TRANSIENT_LOCAL, depth 1); a dashboard started
+    afterwards gets the last state of the two sent, without a new publication."""
+    publisher = spun(rclpy.create_node("fatigue_node", context=ros_context))
+    state_pub = publisher.create_publisher(FatigueState, "/bogie/fatigue_state", STATE_QOS)
+    older, latest = fatigue_message(), fatigue_message()
+    older.blocks_accepted, latest.blocks_accepted = 7, 8
+    state_pub.publish(older)
+    state_pub.publish(latest)
+    node = spun(DashboardNode(context=ros_context, parameter_overrides=[Parameter("port", value=0)]))
+    snap = wait_for(lambda: get_json(node.url + "state.json")["fatigue"] or None, what="the latched state")
+    assert snap["blocks_accepted"] == 8
+    assert state_pub.get_subscription_count() >= 1

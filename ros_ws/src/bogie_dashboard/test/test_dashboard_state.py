@@ -1,0 +1,238 @@
+"""The dashboard's bounded state without ROS: min/max traces, snapshot content, bounds.
+
+Independent references: the min/max envelope is recomputed here by a plain loop over the
+samples (bucket = floor(t / bucket length)); fractions of D_crit are computed here from the
+inputs (Palmgren-Miner: D / D_crit); JSON validity is checked with ``json.dumps(...,
+allow_nan=False)`` (RFC 8259 has no NaN or infinity).
+"""
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from bogie_dashboard.state import (DashboardInputError, DashboardState, DiagnosticEntry,
+                                           FatigueSummary)
+from bogie_dashboard.trace_buffer import MinMaxTraceBuffer, TraceInputError
+
+
+def brute_force_envelope(times, values, bucket_s, newest_bucket, n_buckets):
+    """{bucket number: (min, max)} of the samples in the last n_buckets buckets, by a loop."""
+    out = {}
+    for t, v in zip(times, values):
+        b = math.floor(t / bucket_s + 1e-6)  # the buffer's documented boundary tolerance
+        if b > newest_bucket - n_buckets:
+            lo, hi = out.get(b, (math.inf, -math.inf))
+            out[b] = (min(lo, v), max(hi, v))
+    return out
+
+
+def test_envelope_equals_a_plain_loop_over_the_samples():
+    rng = np.random.default_rng(3)
+    buffer = MinMaxTraceBuffer(window_s=2.0, n_buckets=40)
+    period = 1 / 333.0
+    all_t, all_v = [], []
+    first = 0
+    for n in rng.integers(1, 90, size=60):  # blocks of uneven length, 11 s in all
+        t = (first + np.arange(n)) * period
+        v = rng.normal(size=(n, 2)) * [1.0, 1e7]
+        buffer.add_block(float(t[0]), period, ("a", "b"), v)
+        all_t.extend(t)
+        all_v.extend(v)
+        first += n
+    window = buffer.window()
+    newest = math.floor(all_t[-1] / buffer.bucket_s + 1e-6)
+    for column in range(2):
+        expected = brute_force_envelope(all_t, [v[column] for v in all_v], buffer.bucket_s, newest, 40)
+        assert len(window.start_s) == len(expected) == 40
+        numbers = np.round(window.start_s / buffer.bucket_s).astype(int)
+        assert list(numbers) == sorted(expected)
+        assert window.minimum[:, column].tolist() == [expected[b][0] for b in numbers]
+        assert window.maximum[:, column].tolist() == [expected[b][1] for b in numbers]
+    assert window.latest_s == all_t[-1]
+
+
+def test_memory_does_not_grow_with_run_length_or_sample_rate():
+    buffer = MinMaxTraceBuffer(window_s=1.0, n_buckets=50)
+    buffer.add_block(0.0, 1e-3, ("x",), np.zeros((10, 1)))
+    arrays = (buffer._ids, buffer._min, buffer._max)
+    sizes = [a.nbytes for a in arrays]
+    for k in range(200):  # 200 s at 10 kHz
+        buffer.add_block(k * 1.0, 1e-4, ("x",), np.sin(np.arange(10_000))[:, None])
+    assert [a.nbytes for a in (buffer._ids, buffer._min, buffer._max)] == sizes
+    window = buffer.window()
+    assert len(window.start_s) <= 50
+    assert window.start_s[0] > window.latest_s - 1.0 - buffer.bucket_s
+
+
+def test_nan_samples_are_ignored_and_an_all_nan_bucket_is_nan():
+    buffer = MinMaxTraceBuffer(window_s=1.0, n_buckets=10)  # 0.1 s buckets
+    data = np.array([[np.nan], [2.0], [-1.0], [np.nan], [np.nan]])
+    buffer.add_block(0.05, 0.05, ("x",), data)  # t = 0.05 .. 0.25: buckets 0, 1, 1, 2, 2
+    window = buffer.window()
+    assert np.isnan(window.minimum[0, 0])
+    assert window.minimum[1, 0] == -1.0 and window.maximum[1, 0] == 2.0
+    assert np.isnan(window.maximum[2, 0])
+
+
+def test_clock_jumping_back_or_new_channels_restart_the_trace():
+    buffer = MinMaxTraceBuffer(window_s=1.0, n_buckets=10)
+    buffer.add_block(100.0, 0.01, ("x",), np.ones((50, 1)))
+    buffer.add_block(0.0, 0.01, ("x",), np.full((20, 1), 7.0))  # replay restarted at t = 0
+    window = buffer.window()
+    assert window.latest_s == pytest.approx(0.19) and set(window.maximum[:, 0]) == {7.0}
+    buffer.add_block(0.2, 0.01, ("y", "z"), np.full((5, 2), 3.0))
+    assert buffer.window().channels == ("y", "z") and len(buffer.window().start_s) == 1
+
+
+@pytest.mark.parametrize("args, problem", [
+    ((0.0, 0.01, ("x",), np.ones((3, 2))), "shape"),
+    ((0.0, 0.0, ("x",), np.ones((3, 1))), "sample_period_s"),
+    ((float("nan"), 0.01, ("x",), np.ones((3, 1))), "first_sample_s"),
+])
+def test_bad_blocks_raise_and_leave_the_trace_unchanged(args, problem):
+    buffer = MinMaxTraceBuffer(window_s=1.0, n_buckets=10)
+    buffer.add_block(0.0, 0.01, ("x",), np.arange(10.0)[:, None])
+    before = buffer.window()
+    with pytest.raises(TraceInputError, match=problem):
+        buffer.add_block(*args)
+    after = buffer.window()
+    assert after.channels == before.channels and np.array_equal(after.maximum, before.maximum)
+
+
+def summary(**changes) -> FatigueSummary:
+    fields = dict(
+        stamp_s=12.5, frame_id="leading_bogie", element_ids=[11, 22, 33],
+        points=["centroid", "z1", "corner:9"], labels=["weld A", "weld B", "weld C"],
+        damage_closed=[0.01, 0.2, 0.0], damage_with_residue=[0.02, 0.3, 0.0],
+        cycles_counted=[10, 20, 0], max_range_pa=[4e7, 9e7, 0.0],
+        damage_rate_per_km=[1e-4, 1e-3, 0.0], damage_rate_per_hour=[1e-2, 1e-1, 0.0],
+        remaining_life_km=[4780.0, 200.0, math.inf], remaining_life_hours=[47.8, 2.0, math.inf],
+        sn_curve="FAT 71", mean_stress_model="none", critical_damage=0.5, critical_index=1,
+        elapsed_s=60.0, distance_m=1200.0, last_sequence=41, blocks_accepted=40,
+        blocks_rejected=1, sequence_gaps=2)
+    fields.update(changes)
+    return FatigueSummary(**fields)
+
+
+def test_snapshot_carries_the_fatigue_values_and_fractions_of_d_crit():
+    state = DashboardState()
+    state.update_fatigue(summary())
+    snap = state.snapshot()
+    json.dumps(snap, allow_nan=False)  # valid JSON: no NaN / inf numbers
+    f = snap["fatigue"]
+    assert f["critical_index"] == 1 and f["critical_damage"] == 0.5
+    assert [h["damage"] for h in f["hotspots"]] == [0.02, 0.3, 0.0]
+    assert [h["fraction"] for h in f["hotspots"]] == [0.02 / 0.5, 0.3 / 0.5, 0.0]
+    assert [h["key"] for h in f["hotspots"]] == ["11/centroid", "22/z1", "33/corner:9"]
+    assert f["hotspots"][2]["life_km"] == "Infinity" and f["hotspots"][2]["life_hours"] == "Infinity"
+    assert (f["blocks_accepted"], f["blocks_rejected"], f["sequence_gaps"]) == (40, 1, 2)
+    assert snap["topics"]["/bogie/fatigue_state"]["count"] == 1
+
+
+@pytest.mark.parametrize("changes, field", [
+    (dict(labels=["a", "b"]), "labels"), (dict(critical_index=3), "critical_index"),
+    (dict(critical_damage=0.0), "critical_damage"), (dict(critical_damage=math.nan), "critical_damage")])
+def test_a_bad_fatigue_state_is_refused_and_the_last_good_one_kept(changes, field):
+    state = DashboardState()
+    state.update_fatigue(summary())
+    with pytest.raises(DashboardInputError, match=field):
+        state.update_fatigue(summary(stamp_s=99.0, **changes))
+    assert state.snapshot()["fatigue"]["stamp_s"] == 12.5
+
+
+def test_stress_trace_is_the_critical_hotspots_column_found_by_identity():
+    state = DashboardState(window_s=1.0, n_buckets=10)
+    # Columns in another order than the fatigue arrays: the critical one (22/z1) is column 0.
+    data = np.column_stack([np.linspace(-5e7, 5e7, 100), np.full(100, 1e6), np.full(100, 2e6)])
+    state.add_stress_block(0.0, 0.01, [22, 33, 11], ["z1", "corner:9", "centroid"],
+                           ["weld B", "weld C", "weld A"], "signed_von_mises", data, 30.0, 500.0)
+    assert state.snapshot()["stress"] is None  # no fatigue state yet: no critical hotspot known
+    state.update_fatigue(summary())
+    stress = state.snapshot()["stress"]
+    assert stress["key"] == "22/z1" and stress["label"] == "weld B"
+    assert stress["measure"] == "signed_von_mises"
+    buckets = data[:, 0].reshape(10, 10)
+    assert stress["min_pa"] == pytest.approx(buckets.min(axis=1), rel=1e-4)
+    assert stress["max_pa"] == pytest.approx(buckets.max(axis=1), rel=1e-4)
+    assert stress["t_s"] == pytest.approx(np.arange(10) * 0.1 - 0.99)
+
+
+def test_states_without_hotspots_and_with_another_set_replace_the_shown_one():
+    """docs/conventions.md: a reset publishes a state without hotspots; the next block may
+    bring another (here smaller) set. Each replaces what is shown; the trace follows by identity."""
+    state = DashboardState(window_s=1.0, n_buckets=10)
+    state.add_stress_block(0.0, 0.01, [22, 33, 11], ["z1", "corner:9", "centroid"], ["B", "C", "A"],
+                           "signed_von_mises", np.ones((100, 3)), 30.0, 500.0)
+    state.update_fatigue(summary())
+    assert state.snapshot()["stress"]["key"] == "22/z1"
+    empty = dict(element_ids=[], points=[], labels=[], damage_closed=[], damage_with_residue=[],
+                 cycles_counted=[], max_range_pa=[], damage_rate_per_km=[], damage_rate_per_hour=[],
+                 remaining_life_km=[], remaining_life_hours=[], critical_index=0, blocks_accepted=0,
+                 blocks_rejected=0, sequence_gaps=0, elapsed_s=0.0, distance_m=0.0)
+    state.update_fatigue(summary(**empty))
+    snap = state.snapshot()
+    json.dumps(snap, allow_nan=False)
+    assert snap["fatigue"]["hotspots"] == [] and snap["fatigue"]["blocks_accepted"] == 0
+    assert snap["stress"] is None  # nothing is critical
+    one = {k: v[:1] if isinstance(v, list) and v else v for k, v in summary().__dict__.items()}
+    state.update_fatigue(summary(**{**one, "element_ids": [44], "critical_index": 0}))
+    snap = state.snapshot()
+    assert [h["key"] for h in snap["fatigue"]["hotspots"]] == ["44/centroid"]
+    assert snap["stress"] is None  # 44/centroid is not a column of the trace
+    with pytest.raises(DashboardInputError, match="critical_index"):
+        state.update_fatigue(summary(**{**one, "critical_index": 1}))
+
+
+def test_forces_and_motion_from_the_force_blocks():
+    state = DashboardState(window_s=2.0, n_buckets=20)
+    channels = ["primary_front_left", "secondary_left"]
+    forces = np.column_stack([60e3 + 5e3 * np.sin(np.arange(200) / 7), np.full(200, 100e3)])
+    state.add_stress_block(0.0, 0.01, [1], ["z1"], ["w"], "von_mises", np.ones((5, 1)), 11.0, 10.0)
+    assert state.snapshot()["motion"] == {"topic": "/bogie/stress", "stamp_s": 0.0, "speed_m_s": 11.0,
+                                          "distance_m": 10.0}
+    state.add_force_block(4.0, 0.01, channels, forces, 33.0, 2000.0)
+    state.add_stress_block(4.0, 0.01, [1], ["z1"], ["w"], "von_mises", np.ones((5, 1)), 34.0, 2001.0)
+    snap = state.snapshot()
+    assert snap["motion"]["speed_m_s"] == 33.0 and snap["motion"]["distance_m"] == 2000.0
+    assert snap["forces"]["channels"] == channels
+    buckets = forces.reshape(20, 10, 2)
+    assert snap["forces"]["max_n"][0] == pytest.approx(buckets[:, :, 0].max(axis=1), rel=1e-4)
+    assert snap["forces"]["min_n"][1] == [100e3] * 20
+
+
+def test_diagnostics_are_bounded_by_dropping_the_stalest_and_clipped():
+    clock = iter(range(1000))
+    state = DashboardState(max_diagnostics=5, clock=lambda: float(next(clock)))
+    for i in (3, 11, 5, 0, 8, 1, 7, 10, 2, 9, 6, 4):  # updated in this order
+        values = tuple((f"k{j}", "v" * 500) for j in range(40))
+        state.update_diagnostics([DiagnosticEntry(f"node_{i:02d}", i % 4, "m" * 1000, "", values)])
+    diagnostics = state.snapshot()["diagnostics"]
+    # The five updated last, listed by name.
+    assert [d["name"] for d in diagnostics] == ["node_02", "node_04", "node_06", "node_09", "node_10"]
+    assert [d["level_name"] for d in diagnostics] == ["ERROR", "OK", "ERROR", "WARN", "ERROR"]
+    assert len(diagnostics[0]["values"]) == 16
+    assert len(diagnostics[0]["message"]) == 200 and len(diagnostics[0]["values"][0][1]) == 200
+    # A known name is replaced (no duplicate) and counts as fresh: node_10 is now the stalest.
+    state.update_diagnostics([DiagnosticEntry("node_02", 0, "again", "", ())])
+    state.update_diagnostics([DiagnosticEntry("node_00", 0, "new", "", ())])
+    names = [d["name"] for d in state.snapshot()["diagnostics"]]
+    assert names == ["node_00", "node_02", "node_04", "node_06", "node_09"]
+
+
+def test_snapshot_size_does_not_grow_with_the_run():
+    state = DashboardState(window_s=5.0, n_buckets=100)
+    sizes = []
+    for k in range(60):
+        t0 = k * 0.5
+        state.add_force_block(t0, 0.005, ["a", "b"], np.random.default_rng(k).normal(6e4, 5e3, (100, 2)),
+                              30.0, 30.0 * t0)
+        state.add_stress_block(t0, 0.005, [11, 22, 33], ["centroid", "z1", "corner:9"], ["a", "b", "c"],
+                               "von_mises", np.random.default_rng(k).normal(5e7, 1e7, (100, 3)),
+                               30.0, 30.0 * t0)
+        state.update_fatigue(summary(stamp_s=t0))
+        if k >= 20:
+            sizes.append(len(json.dumps(state.snapshot(), allow_nan=False)))
+    assert max(sizes) < 1.05 * min(sizes)

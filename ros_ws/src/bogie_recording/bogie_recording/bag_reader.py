@@ -1,0 +1,388 @@
+"""Read the project's MCAP bags (and any rosbag2 MCAP bag) tolerantly, ROS-free.
+
+One reader serves the replay node, ``bogie life``, ``bogie fleet``, the demo and the
+tests: :func:`bag_files` lists a bag's files in the order its ``metadata.yaml`` gives
+(or by their ``_<index>.mcap`` suffix when the recorder was killed before writing it),
+:func:`iter_raw_records` walks each file front to back, and :func:`read_messages`
+decodes the messages, either with ``mcap-ros2-support`` (fields as Python values) or,
+with ``numpy_arrays=True``, with :mod:`bogie_recording.cdr` (arrays of numbers as numpy
+views of the payload: the fast path for force and stress blocks).
+
+Speed. A force block of 100 x 6 samples is a 4.8 kB message, so the cost per message
+decides: the walk frames each record with one ``struct`` call on a ``memoryview`` of the
+decompressed chunk (no record objects, no copies of payloads), skips the channels not
+asked for before decoding, and decodes with a function generated for the type
+(:mod:`bogie_recording.cdr`). ``bench/bench_fleet.py`` measures it beside mcap-ros2-support
+and beside the chunks' decompression alone.
+
+Crash tolerance. A file whose writer was killed has no summary section and no footer;
+the ``mcap`` package's indexed reader needs the footer, and this version (1.6) has no
+tolerant mode. The walk therefore reads the file front to back and stops at the first
+record that is incomplete or whose chunk fails its CRC: everything up to the last
+completed chunk comes back (``bogie bag recover`` rewrites such a file whole).
+"""
+from __future__ import annotations
+
+import glob
+import io
+import os
+import re
+import struct
+import warnings
+import zlib
+from typing import Any, Iterable, Iterator, NamedTuple
+
+import lz4.frame
+import numpy as np
+import yaml
+import zstandard
+from mcap.data_stream import ReadDataStream
+from mcap.exceptions import McapError
+from mcap.records import Channel, Message, Metadata, Schema
+from mcap_ros2.decoder import DecoderFactory
+
+from .cdr import CdrError, decoder_for
+from .errors import RecordingError, TruncatedBagError
+
+METADATA_FILE = "metadata.yaml"
+#: Name of the MCAP metadata record holding a bag's identity (vehicle, bogie, table digest).
+IDENTITY_RECORD = "bogie_fleet"
+
+
+_MAGIC = bytes((137, 77, 67, 65, 80, 48, 13, 10))
+MAGIC_SIZE = len(_MAGIC)
+# MCAP opcodes (specification, "Records") and the fixed parts of the records parsed here.
+_OP_FOOTER, _OP_SCHEMA, _OP_CHANNEL, _OP_MESSAGE, _OP_CHUNK, _OP_METADATA, _OP_DATA_END = 2, 3, 4, 5, 6, 12, 15
+_WANTED = frozenset((_OP_SCHEMA, _OP_CHANNEL, _OP_MESSAGE, _OP_METADATA))
+_RECORD_HEAD = struct.Struct("<BQ")          # opcode, body length
+_MESSAGE_HEAD = struct.Struct("<HIQQ")       # channel id, sequence, log time, publish time; then the data
+_CHUNK_HEAD = struct.Struct("<QII")          # uncompressed size, uncompressed CRC, compression's length
+_U64 = struct.Struct("<Q")
+_UNSEEN = object()
+_YAML_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+# What a damaged tail can raise while it is parsed or decompressed (lz4: RuntimeError).
+DAMAGE_ERRORS = (McapError, struct.error, ValueError, EOFError, RuntimeError,
+           zstandard.ZstdError)
+
+
+class RecordedMessage(NamedTuple):
+    """One decoded message: topic, receive time and header stamp [ns since the epoch].
+
+    ``message`` has the type's fields as attributes (arrays are Python lists: use
+    ``numpy.asarray(m.message.data_n).reshape(m.message.n_samples, -1)`` for a block).
+    """
+
+    topic: str
+    log_time_ns: int
+    publish_time_ns: int
+    message: Any
+    type_name: str = ""
+
+
+def block_array(message) -> np.ndarray:
+    """The samples of a decoded ForceBlock [N] or StressBlock [Pa] as an array.
+
+    Shape ``(n_samples, n_columns)``: columns are ``channel_names`` (forces) or the
+    hotspots (stress), row-major as in the message (docs/conventions.md).
+    """
+    for field in ("data_n", "data_pa"):
+        if hasattr(message, field):
+            data = np.asarray(getattr(message, field), dtype=np.float64)
+            break
+    else:
+        raise RecordingError(f"{type(message).__name__}: neither data_n nor data_pa: not a block")
+    n_samples = int(message.n_samples)
+    if n_samples == 0 or data.size % n_samples:
+        raise RecordingError(f"{type(message).__name__}: {data.size} values do not make "
+                             f"{n_samples} rows")
+    return data.reshape(n_samples, data.size // n_samples)
+
+
+def is_complete(path: str) -> bool:
+    """Whether an MCAP file ends with its footer's magic (was closed by its writer)."""
+    try:
+        with open(path, "rb") as stream:
+            head = stream.read(MAGIC_SIZE)
+            stream.seek(0, os.SEEK_END)
+            if stream.tell() < 2 * MAGIC_SIZE:
+                return False
+            stream.seek(-MAGIC_SIZE, os.SEEK_END)
+            return head == _MAGIC and stream.read(MAGIC_SIZE) == _MAGIC
+    except OSError as exc:
+        raise RecordingError(f"{path}: cannot read: {exc.strerror}") from None
+
+
+class _Damage(Exception):
+    """A record of the file that is cut short or fails its check (the reader stops there)."""
+
+
+def _read(stream, n: int) -> bytes:
+    data = stream.read(n)
+    if len(data) != n:
+        raise _Damage(f"ends inside a record ({len(data)} of {n} bytes)")
+    return data
+
+
+def _chunk_records(body: bytes, zstd: zstandard.ZstdDecompressor) -> memoryview:
+    """The records of a Chunk record's body, decompressed and checked against its CRC.
+
+    Chunk: message start and end time (u64, u64), uncompressed size (u64), uncompressed
+    CRC-32 (u32, 0: none), compression (string), records (u64 length + bytes); MCAP
+    specification, "Chunk (op=0x06)"."""
+    size, crc, n = _CHUNK_HEAD.unpack_from(body, 16)
+    compression = bytes(body[32:32 + n]).decode("ascii", "replace")
+    (length,) = _U64.unpack_from(body, 32 + n)
+    start = 40 + n
+    if start + length != len(body):
+        raise _Damage(f"a chunk's records take {length} bytes, its record {len(body) - start}")
+    packed = body[start:]
+    if compression == "zstd":
+        data = zstd.decompress(packed, max_output_size=size)
+    elif compression == "lz4":
+        data = lz4.frame.decompress(packed)
+    elif compression == "":
+        data = bytes(packed)
+    else:
+        raise _Damage(f"a chunk compressed with {compression!r} (this reader knows zstd, lz4, none)")
+    if len(data) != size:
+        raise _Damage(f"a chunk decompresses to {len(data)} bytes, its record says {size}")
+    if crc and zlib.crc32(data) != crc:
+        raise _Damage("a chunk fails its CRC")
+    return memoryview(data)
+
+
+def iter_raw_records(path: str, strict: bool = False, chunks: bool = True) -> Iterator[tuple[int, memoryview]]:
+    """``(opcode, body)`` of the schema, channel, message and metadata records of an MCAP
+    file's data section, in file order, the chunks opened: the one walk over a file that
+    every reader of the project goes through (no per-record objects: ``body`` is a view
+    of the decompressed chunk, or of the record read from the file).
+
+    The walk is MCAP's record framing (opcode u8, length u64, body; MCAP specification,
+    "Records"); other records (indexes, attachments, the summary section) are skipped.
+    The file is read record by record, so memory is one chunk. A file that ends early (no
+    footer, a cut record, a chunk failing its CRC or not decompressing) yields what
+    precedes the damage, a whole chunk or nothing of it; then, with ``strict``,
+    :class:`TruncatedBagError` is raised, else a :class:`RuntimeWarning` names the file.
+    ``chunks=False`` skips the chunks unopened (the records outside them only).
+    """
+    if not os.path.isfile(path):
+        raise RecordingError(f"{path}: no such MCAP file")
+    zstd = zstandard.ZstdDecompressor()     # one per walk: a decompressor is not thread-safe
+    with open(path, "rb") as stream:
+        try:
+            if stream.read(MAGIC_SIZE) != _MAGIC:
+                raise _Damage("does not start with the MCAP magic")
+            in_data = True
+            while True:
+                head = stream.read(9)
+                if len(head) < 9:
+                    raise _Damage("ends before its footer" if not head else "ends inside a record header")
+                opcode, length = _RECORD_HEAD.unpack(head)
+                if opcode == _OP_CHUNK and in_data and chunks:
+                    records = _chunk_records(_read(stream, length), zstd)
+                    end, at, found = len(records), 0, []
+                    while at < end:     # frame the whole chunk before yielding any of it
+                        op, n = _RECORD_HEAD.unpack_from(records, at)
+                        at += 9 + n
+                        if at > end:
+                            raise _Damage("a record runs past the end of its chunk")
+                        if op in _WANTED:
+                            found.append((op, records[at - n:at]))
+                    yield from found
+                elif opcode in _WANTED and in_data:
+                    yield opcode, memoryview(_read(stream, length))
+                elif opcode == _OP_FOOTER:
+                    _read(stream, length)
+                    if stream.read(MAGIC_SIZE) != _MAGIC:
+                        raise _Damage("ends inside its closing magic")
+                    return
+                else:
+                    in_data = in_data and opcode != _OP_DATA_END
+                    stream.seek(length, os.SEEK_CUR)
+        except (_Damage,) + DAMAGE_ERRORS as exc:
+            problem = f"{path}: MCAP file ends early or is damaged ({exc})"
+            if strict:
+                raise TruncatedBagError(problem + "; run recover() on it") from None
+            warnings.warn(problem + "; read up to the last complete chunk", RuntimeWarning, stacklevel=3)
+
+
+def iter_records(path: str, strict: bool = False) -> Iterator[Schema | Channel | Message]:
+    """The schema, channel and message records of an MCAP file, in file order, as ``mcap``
+    record objects (for copying a file: ``recover``; to read messages use
+    :func:`read_messages`). Damage as :func:`iter_raw_records`."""
+    for opcode, body in iter_raw_records(path, strict):
+        if opcode == _OP_MESSAGE:
+            channel_id, sequence, log_time, publish_time = _MESSAGE_HEAD.unpack_from(body)
+            yield Message(channel_id=channel_id, sequence=sequence, log_time=log_time, publish_time=publish_time,
+                          data=bytes(body[_MESSAGE_HEAD.size:]))
+        elif opcode != _OP_METADATA:
+            yield _parse(opcode, body)
+
+
+class ChannelRecord(NamedTuple):
+    """A channel of an MCAP file with its schema, and one of its messages (or None)."""
+
+    channel: Channel
+    schema: Schema | None
+    message: Message | None  # None: the channel record itself, where the file first names it
+
+
+def iter_channel_records(path: str, strict: bool = False) -> Iterator[ChannelRecord]:
+    """The channels and messages of one MCAP file in file order, each with its channel and schema
+    (for rewriting or summing up a file: ``recover_bag``; to read messages use :func:`read_messages`).
+
+    Each channel comes once with ``message=None`` where its record stands (so a topic with no
+    message is seen too), then with each of its messages; ``strict`` as in :func:`iter_raw_records`.
+    A message before its channel record raises :class:`RecordingError`.
+    """
+    schemas: dict[int, Schema] = {}
+    channels: dict[int, Channel] = {}
+    for record in iter_records(path, strict=strict):
+        if isinstance(record, Schema):
+            schemas[record.id] = record
+        elif isinstance(record, Channel):
+            channels[record.id] = record
+            yield ChannelRecord(record, schemas.get(record.schema_id), None)
+        else:
+            channel = channels.get(record.channel_id)
+            if channel is None:
+                raise RecordingError(f"{path}: message on channel {record.channel_id} before its channel record")
+            yield ChannelRecord(channel, schemas.get(channel.schema_id), record)
+
+
+def _parse(opcode: int, body: memoryview):
+    """A Schema, Channel or Metadata record object of its body (mcap's parsers)."""
+    stream = ReadDataStream(io.BytesIO(body))
+    return {_OP_SCHEMA: Schema, _OP_CHANNEL: Channel, _OP_METADATA: Metadata}[opcode].read(stream)
+
+
+def read_metadata(path: str, name: str) -> dict | None:
+    """The first MCAP metadata record called ``name`` of a file (its key/value map), or
+    None; a damaged file is read up to the damage, quietly."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        for opcode, body in iter_raw_records(path, chunks=False):
+            if opcode == _OP_METADATA:
+                record = _parse(opcode, body)
+                if record.name == name:
+                    return dict(record.metadata)
+    return None
+
+
+def bag_information(bag_dir: str) -> dict | None:
+    """``rosbag2_bagfile_information`` of a bag folder's ``metadata.yaml`` (None without one).
+
+    Read with libyaml's loader where PyYAML has it (a bag's metadata takes ~10 ms to the
+    pure-Python one: more than decoding a minute of force blocks)."""
+    metadata_path = os.path.join(bag_dir, METADATA_FILE)
+    if not os.path.isfile(metadata_path):
+        return None
+    try:
+        with open(metadata_path, encoding="utf-8") as stream:
+            info = yaml.load(stream, Loader=_YAML_LOADER)["rosbag2_bagfile_information"]
+    except (OSError, yaml.YAMLError, KeyError, TypeError) as exc:
+        raise RecordingError(f"{metadata_path}: not a rosbag2 metadata file: {exc}") from None
+    if not isinstance(info, dict):
+        raise RecordingError(f"{metadata_path}: not a rosbag2 metadata file")
+    return info
+
+
+def bag_files(path: str) -> list[str]:
+    """The MCAP files of a bag: ``path`` itself, or a bag folder's files in order.
+
+    A folder's order comes from its ``metadata.yaml``, or, when that is missing (the
+    recorder was killed before writing it), from the ``_<index>.mcap`` suffixes.
+    """
+    if os.path.isfile(path):
+        return [path]
+    if not os.path.isdir(path):
+        raise RecordingError(f"{path}: no such MCAP file or bag folder")
+    info = bag_information(path)
+    if info is not None:
+        try:
+            return [os.path.join(path, p) for p in info["relative_file_paths"]]
+        except (KeyError, TypeError) as exc:
+            raise RecordingError(f"{os.path.join(path, METADATA_FILE)}: not a rosbag2 metadata file: "
+                                 f"{exc}") from None
+
+    def index(name: str) -> tuple[int, str]:
+        match = re.search(r"_(\d+)\.mcap$", name)
+        return (int(match.group(1)) if match else -1, name)
+
+    files = sorted(glob.glob(os.path.join(glob.escape(path), "*.mcap")), key=index)
+    if not files:
+        raise RecordingError(f"{path}: bag folder holds no .mcap file")
+    return files
+
+
+def read_messages(path: str, topics: Iterable[str] | None = None, strict: bool = False,
+                  numpy_arrays: bool = False) -> Iterator[RecordedMessage]:
+    """Decoded messages of a bag (an ``.mcap`` file or a bag folder), in recorded order.
+
+    Recorded order is arrival order; receive stamps (``log_time_ns``) of different
+    topics can interleave slightly differently. Each topic's messages are in order.
+
+    ``topics`` limits the output to these topic names (the others are not decoded). A
+    truncated file is read up to its last complete chunk (see :func:`iter_raw_records`
+    for ``strict``). With ``numpy_arrays`` the messages are decoded by
+    :mod:`bogie_recording.cdr` (arrays of numbers as read-only numpy views of the chunk
+    they were read from: a message kept keeps its chunk, some hundred kB, alive), else by
+    mcap-ros2-support (Python lists). A channel whose encoding is not CDR with a
+    ``ros2msg`` schema, or a payload that does not fit its schema, raises
+    :class:`RecordingError`.
+    """
+    wanted = None if topics is None else set([topics] if isinstance(topics, str) else topics)
+    head, unpack_head = _MESSAGE_HEAD.size, _MESSAGE_HEAD.unpack_from
+    for file_path in bag_files(path):
+        factory = DecoderFactory()  # schema ids are per file
+        schemas: dict[int, Schema] = {}
+        channels: dict[int, Channel] = {}
+        # channel id -> (topic, decoder, type name), or None: a channel not asked for
+        decoding: dict[int, tuple | None] = {}
+        for opcode, body in iter_raw_records(file_path, strict=strict):
+            if opcode == _OP_MESSAGE:
+                channel_id, sequence, log_time, publish_time = unpack_head(body)
+                entry = decoding.get(channel_id, _UNSEEN)
+                if entry is _UNSEEN:
+                    entry = decoding[channel_id] = _channel_decoding(file_path, channel_id, channels, schemas,
+                                                                     wanted, factory, numpy_arrays)
+                if entry is None:
+                    continue
+                topic, decoder, type_name = entry
+                try:
+                    message = decoder(body[head:])
+                except (CdrError, struct.error, ValueError, TypeError) as exc:
+                    raise RecordingError(f"{file_path}: {topic}: message {sequence} does not decode: "
+                                         f"{exc}") from None
+                yield RecordedMessage(topic, log_time, publish_time, message, type_name)
+            elif opcode == _OP_SCHEMA:
+                schema = _parse(opcode, body)
+                schemas[schema.id] = schema
+            elif opcode == _OP_CHANNEL:
+                channel = _parse(opcode, body)
+                channels[channel.id] = channel
+                decoding.pop(channel.id, None)
+
+
+def _channel_decoding(file_path: str, channel_id: int, channels: dict, schemas: dict, wanted, factory,
+                      numpy_arrays: bool) -> tuple | None:
+    """(topic, decoding function, type name) of a channel, or None when its topic is not wanted."""
+    channel = channels.get(channel_id)
+    if channel is None:
+        raise RecordingError(f"{file_path}: message on channel {channel_id} before its channel record")
+    if wanted is not None and channel.topic not in wanted:
+        return None
+    schema = schemas.get(channel.schema_id)
+    if channel.message_encoding != "cdr" or schema is None or schema.encoding != "ros2msg":
+        raise RecordingError(f"{file_path}: topic {channel.topic} is not CDR with a ros2msg schema")
+    if numpy_arrays:
+        try:
+            decoder = decoder_for(schema.data.decode("utf-8"), schema.name)
+        except (CdrError, UnicodeDecodeError) as exc:
+            raise RecordingError(f"{file_path}: topic {channel.topic}: schema {schema.name}: {exc}") from None
+    else:
+        decode_bytes = factory.decoder_for(channel.message_encoding, schema)
+
+        def decoder(data: memoryview):
+            return decode_bytes(bytes(data))
+    return channel.topic, decoder, schema.name
