@@ -17,6 +17,7 @@ keys:
   hypothesis: python3-hypothesis
   rosbags: python3-rosbags-pip
   mcap_ros2: mcap-ros2-support   # a pip key, though not named -pip
+  lz4: python3-lz4               # lz4-compressed MCAP chunks (Debian python3-lz4)
 
 # Imports that have no rosdep key: pip distributions of requirements/*.txt (pinned in
 # requirements/constraints.txt). package.xml cannot name them (rosdep stops at an unknown

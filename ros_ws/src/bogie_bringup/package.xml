@@ -9,6 +9,7 @@
 
   <exec_depend>rclpy</exec_depend>
   <exec_depend>ament_index_python</exec_depend>
+  <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>bogie_msgs</exec_depend>
   <exec_depend>bogie_common</exec_depend>
   <exec_depend>bogie_recording</exec_depend>

@@ -13,6 +13,7 @@
   <exec_depend>bogie_common</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>python3-lz4</exec_depend>
   <exec_depend>mcap-ros2-support</exec_depend>
   <!-- pip-only (no rosdep key): mcap zstandard -->
 

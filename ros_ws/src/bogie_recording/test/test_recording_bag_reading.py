@@ -9,7 +9,7 @@ from mcap.reader import make_reader
 from mcap.writer import CompressionType, Writer
 
 from bogie_recording.bag_reader import (RecordingError, TruncatedBagError, iter_raw_records, iter_records,
-                                      read_messages, read_metadata)
+                                       read_messages, read_metadata)
 
 TIME_DEFINITION = "int32 sec\nuint32 nanosec\n"
 
