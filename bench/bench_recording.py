@@ -138,7 +138,7 @@ def volume(work: Path, sim_s: float) -> Path:
 def _chunks(messages: list, chunk_size: int) -> list:
     """The recorder's chunks of ``messages`` (raw CDR): closed at ``chunk_size`` bytes of
     content, each message with its MCAP record overhead."""
-    from bogie_bringup.recording.bag_writer import MESSAGE_RECORD_OVERHEAD
+    from bogie_recording.bag_writer import MESSAGE_RECORD_OVERHEAD
 
     chunks, current = [], bytearray()
     for data in messages:
