@@ -26,7 +26,7 @@ Static correction of the truncated rail modes (mode-acceleration method; e.g. Cr
 Fundamentals of Structural Dynamics, 2nd ed., sec. 14.3; Dickens, Nakagawa & Wittbrodt, "A
 critique of mode acceleration and modal truncation augmentation methods", J. Sound Vib. 200,
 1997): the rail modes n > N_m respond quasi-statically (their natural frequencies are far above
-what the contact excites: 16 kHz at n = 300 on the default 55 m window), so their deflection
+what the contact excites: 15 kHz at n = 186 on the default 34.3 m window), so their deflection
 under the contact forces is R P, with R the static flexibility of the modes left out,
   R_jl = sum_{n > N_m} sin(n t_j) sin(n t_l) / k_n,   t_j = pi x_j / L,   k_n = EI (n pi / L)^4 L/2,
 the pinned rail's full series minus the modes kept. The full series is closed form:
@@ -34,7 +34,7 @@ the pinned rail's full series minus the modes kept. The full series is closed fo
   F(t) = sum_{n >= 1} cos(n t) / n^4 = pi^4/90 - pi^2 t^2/12 + pi t^3/12 - t^4/48   (0 <= t <= 2 pi)
 (the Fourier series of the Bernoulli polynomial B_4; Abramowitz & Stegun 23.1.18 / 23.2.16).
 R adds to the contact compliance S (it is the same for the Newmark step: no mass, no state);
-the pad coupling of the modes left out (K_p (N_s+1)/2 against k_n: 4e-4 at n = 300) is
+the pad coupling of the modes left out (K_p (N_s+1)/2 against k_n: 4e-4 at n = 186 on 62 sleepers) is
 neglected. The kept modes' part (sum over n <= N_m of phi_j phi_l / k_n) is folded into the
 block inverses used for S (``tH`` = K_eff^-1 minus diag(1/k_n) on the rail slots).
 """
