@@ -334,6 +334,17 @@ def _forces(i: int) -> bytes:
     return bytes(STORE.serialize_cdr(ref.sample_messages(STORE, i)["/bogie/forces"], ref.TOPIC_TYPES["/bogie/forces"]))
 
 
+def forces_writer(bag_dir, settings: RecordingSettings, n_messages: int, close: bool) -> BagWriter:
+    """A bag of ``n_messages`` force blocks (closed, or left open for more)."""
+    writer = BagWriter(str(bag_dir), settings)
+    writer.add_topic(topic_info("/bogie/forces", "bogie_msgs/msg/ForceBlock"))
+    for i in range(n_messages):
+        writer.write("/bogie/forces", _forces(i), T0_NS + i * STEP_NS)
+    if close:
+        writer.close()
+    return writer
+
+
 def test_a_full_disk_drops_counts_and_records_again_when_space_returns(tiny_tmpfs):
     """A real full disk (a 1 MiB tmpfs): writes fail, nothing raises, messages are dropped and
     counted; the abandoned file reads back up to its last complete chunk; once space is freed
@@ -368,13 +379,8 @@ def test_retention_keeps_the_output_folder_under_its_limit(tmp_path):
     out.mkdir()
     (out / "fatigue.ckpt").write_bytes(b"\1" * 300_000)             # a checkpoint beside the bags
     settings = RecordingSettings(split_size_bytes=100_000, max_total_bytes=400_000)
-    old = BagWriter(str(out / "old"), settings)
-    old.add_topic(topic_info("/bogie/forces", "bogie_msgs/msg/ForceBlock"))
-    for i in range(60):
-        old.write("/bogie/forces", _forces(i), T0_NS + i * STEP_NS)
-    old.close()
-    writer = BagWriter(str(out / "new"), settings)
-    writer.add_topic(topic_info("/bogie/forces", "bogie_msgs/msg/ForceBlock"))
+    forces_writer(out / "old", settings, 60, close=True)
+    writer = forces_writer(out / "new", settings, 0, close=False)
     sizes = []
     for i in range(300):
         writer.write("/bogie/forces", _forces(i), T0_NS + i * STEP_NS)
@@ -400,15 +406,8 @@ def test_retention_by_age_deletes_the_closed_files_older_than_the_limit(tmp_path
     checkpoint = out / "fatigue.ckpt"
     checkpoint.write_bytes(b"\1" * 1000)
     settings = RecordingSettings(split_size_bytes=100_000, max_age_s=3600.0)
-    old = BagWriter(str(out / "old"), settings)
-    old.add_topic(topic_info("/bogie/forces", "bogie_msgs/msg/ForceBlock"))
-    for i in range(60):
-        old.write("/bogie/forces", _forces(i), T0_NS + i * STEP_NS)
-    old.close()
-    writer = BagWriter(str(out / "new"), settings)
-    writer.add_topic(topic_info("/bogie/forces", "bogie_msgs/msg/ForceBlock"))
-    for i in range(60):
-        writer.write("/bogie/forces", _forces(i), T0_NS + i * STEP_NS)
+    forces_writer(out / "old", settings, 60, close=True)
+    writer = forces_writer(out / "new", settings, 60, close=False)
     files = sorted(out.glob("*/*.mcap"), key=lambda p: p.stat().st_mtime)
     open_file = out / "new" / f"new_{writer.status.split_count}.mcap"
     assert len(files) >= 5 and writer.status.files_deleted == 0       # nothing is old yet
