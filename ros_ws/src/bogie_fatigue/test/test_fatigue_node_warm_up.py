@@ -67,7 +67,8 @@ def run(mode, domain_id):
 def test_first_block_compiles_nothing_after_the_start(ros_domain_id):
     node = run("node", ros_domain_id)
     assert not any(node["fresh"].values())                       # a fresh process: nothing compiled
-    used = {"scan_reversals", "serve_events", "residue_damage_from_seen", "residue_max_range"}   # the kernels a push calls
+    # the kernels a push and the state call
+    used = {"scan_reversals", "serve_events", "residue_damage_from_seen", "residue_max_range"}
     assert all(node["started"][k] >= 1 for k in used), node["started"]
     assert node["after_first_block"] == node["started"] and node["accepted"] == 1
     library = run("library", ros_domain_id)                     # without the warm-up the first block
