@@ -42,7 +42,8 @@ Configurations
   on 2 cores: the scaling.
 * the dashboard (``dashboard_node``) is part of the as-fast-as-possible runs and a thread of
   the benchmark's process asks it for ``/state.json`` every 50 ms: its response times are
-  printed (target p95 <= 100 ms).
+  printed (target p95 <= 100 ms); one more one-process run without it shows what its share
+  of the one process costs the graph.
 
 Every run has its own ROS domain id. A configuration that fails (stalls, misses blocks) is
 a row saying so, and the benchmark goes on. The machine is shared (2 cores, other engineers'
@@ -154,7 +155,7 @@ def write_params(directory: Path, log: Path, table: Path, rate: float, state_rat
     }
     if dashboard:
         params["dashboard_node"] = {"ros__parameters": {"port": 0}}
-    path = directory / f"graph_rate{rate:g}.yaml"
+    path = directory / f"graph_rate{rate:g}{'_dashboard' if dashboard else ''}.yaml"
     path.write_text(yaml.safe_dump(params, sort_keys=False))
     return path
 
@@ -254,9 +255,9 @@ def time_acceptance(fatigue_node, timeline: Timeline) -> None:
     """Wrap the fatigue monitor's ``accept`` to record when each stress block is in the state."""
     accept = fatigue_node.monitor.accept
 
-    def timed(sequence, *args, **kwargs):
-        result = accept(sequence, *args, **kwargs)
-        timeline.accepted[sequence] = time.monotonic()
+    def timed(block, *args, **kwargs):
+        result = accept(block, *args, **kwargs)
+        timeline.accepted[getattr(block, "sequence", block)] = time.monotonic()   # a BlockId, or a sequence
         return result
 
     fatigue_node.monitor.accept = timed
@@ -318,13 +319,16 @@ class Run:
     dashboard: DashboardPoller | None = None
 
 
-def run_to_end(graph, timeout_s: float, dashboard_url: str | None, what: str) -> DashboardPoller | None:
+def run_to_end(graph, timeout_s: float, dashboard_url: str | None, what: str,
+               timeline: Timeline) -> DashboardPoller | None:
     """Run ``graph`` (a Graph or a ProcessGraph) until drained, the dashboard (if any) asked
-    all along; its poller. RuntimeError if not finished within ``timeout_s``."""
+    all along; its poller. RuntimeError if not finished within ``timeout_s`` (saying how far
+    the fatigue states got: a stall or only slow)."""
     poller = DashboardPoller(dashboard_url) if dashboard_url else None
     try:
         if not graph.run(timeout_s=timeout_s, settle_s=0.3):
-            raise RuntimeError(f"{what}: not finished within {timeout_s} s")
+            raise RuntimeError(f"{what}: not finished within {timeout_s} s ({timeline.last_covered() + 1} of "
+                               f"{len(timeline.published)} published blocks in a fatigue state)")
     finally:
         if poller is not None:
             poller.stop()
@@ -347,7 +351,7 @@ def run_in_process(params: Path, executor: str, duration_s: float, timeout_s: fl
         # after it. Restart it so that blocks go out at 1x from now, not in a catch-up burst.
         graph.source.t_wall0 = time.monotonic()
         poller = run_to_end(graph, timeout_s, graph.nodes["dashboard_node"].url if dashboard else None,
-                            f"in-process {executor}")
+                            f"in-process {executor}", timeline)
     observer.destroy_node()  # after the executor is shut down: no callback in flight
     timeline.check_complete(n_blocks_of(duration_s), WARMUP_BLOCKS)
     return Run(timeline, poller)
@@ -366,7 +370,7 @@ def run_across_processes(params: Path, duration_s: float, timeout_s: float, log_
         graph.executor.add_node(observer)
         graph.start()
         poller = run_to_end(graph, timeout_s, graph.dashboard_url() if dashboard else None,
-                            f"across processes (logs in {log_dir})")
+                            f"across processes (logs in {log_dir})", timeline)
         graph.executor.remove_node(observer)
         observer.destroy_node()
     timeline.check_complete(n_blocks_of(duration_s), WARMUP_BLOCKS)
@@ -478,7 +482,8 @@ def speed_row(label: str, cores: int, run: Run, afap_s: float) -> tuple[str, flo
     d = np.array(run.dashboard.times) if run.dashboard is not None else np.zeros(0)
     dash = (f"{ms(np.percentile(d, 50))} {ms(np.percentile(d, 95))} {ms(d.max())} {d.size:5d}"
             if d.size else f"{'-':>8} {'-':>8} {'-':>8} {0:5d}")
-    ok = speedup >= TARGET_SPEEDUP and d.size and np.percentile(d, 95) <= TARGET_DASHBOARD_P95_S
+    dash_ok = run.dashboard is None or (d.size and np.percentile(d, 95) <= TARGET_DASHBOARD_P95_S)
+    ok = speedup >= TARGET_SPEEDUP and dash_ok
     return (f"{label:<34} {cores:5d} {wall:9.2f} {speedup:12.2f} {n_blocks_of(afap_s) / wall:9.1f} {dash}   "
             f"{'yes' if ok else 'NO'}"), speedup
 
@@ -537,6 +542,10 @@ def main(argv=None) -> int:
                   lambda executor=executor, n=n: run_in_process(afap_params, executor, afap_s, afap_s * 10 + 120,
                                                                 cores=n, dashboard=True))
                  for executor in executors for n in sorted({1, cores})]
+    # Without the dashboard: what the dashboard's share of the one process costs the graph.
+    afap_bare = write_params(work, afap_log, table, 0.0, args.state_rate_hz, args.measure, dashboard=False)
+    afap_runs.append(("one process, single, no dashboard", cores,
+                      lambda: run_in_process(afap_bare, "single", afap_s, afap_s * 10 + 120, cores=cores)))
     if not args.skip_processes:
         live_runs.append(("across processes (bogie run --processes)",
                           lambda: run_across_processes(live_params, live_s, live_s * 3 + 60, work / "live")))
