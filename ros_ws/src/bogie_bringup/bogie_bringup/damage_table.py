@@ -86,23 +86,40 @@ def format_table(rows: list[dict], top: int = 10, critical_damage: float = 1.0, 
     return "\n".join(lines)
 
 
-def to_json(rows: list[dict], **extra) -> str:
-    """JSON for scripts: infinities as null (JSON has no inf)."""
+def state_document(state, **extra) -> dict:
+    """A FatigueState (or alike) as the JSON document of ``bogie run`` / ``bogie life``: the
+    run's context (``extra``), the model, the force stream's identity and the hotspots;
+    infinities as null (JSON has no inf)."""
     def clean(value):
         return None if isinstance(value, float) and not math.isfinite(value) else value
-    return json.dumps({**extra, "hotspots": [{k: clean(v) for k, v in row.items()} for row in rows]}, indent=2)
+    return {**extra, "sn_curve": state.sn_curve, "mean_stress_model": state.mean_stress_model,
+            "critical_damage": state.critical_damage, "distance_m": state.distance_m, "elapsed_s": state.elapsed_s,
+            "last_source_name": getattr(state, "last_source_name", ""),
+            "last_run_id": getattr(state, "last_run_id", ""),
+            "last_sequence": int(getattr(state, "last_sequence", 0)),
+            "hotspots": [{k: clean(v) for k, v in row.items()} for row in rows_from_state(state)]}
 
 
 def print_state(state, source: str, *, as_json: bool, top: int, extra_line: str = "", **extra) -> None:
     """Print a FatigueState (or alike) as the table, or as JSON with the run's context."""
-    rows = rows_from_state(state)
     if as_json:
-        print(to_json(rows, **extra, sn_curve=state.sn_curve, mean_stress_model=state.mean_stress_model,
-                      critical_damage=state.critical_damage, distance_m=state.distance_m,
-                      elapsed_s=state.elapsed_s))
+        print(json.dumps(state_document(state, **extra), indent=2))
         return
     print(f"{source}: {state.elapsed_s:.1f} s, {state.distance_m / 1e3:.3f} km, "
           f"S-N: {state.sn_curve}, mean stress: {state.mean_stress_model}")
     if extra_line:
         print(extra_line)
-    print(format_table(rows, top=top, critical_damage=state.critical_damage))
+    print(format_table(rows_from_state(state), top=top, critical_damage=state.critical_damage))
+
+
+def print_bogie_states(states: dict, source: str, *, as_json: bool, top: int, **extra) -> None:
+    """Several bogies' FatigueStates (``{bogie: state}``): a table each, headed by the bogie,
+    or one JSON document ``{..., "bogies": {bogie: document}}``."""
+    if as_json:
+        print(json.dumps({**extra, "bogies": {bogie: state_document(state) for bogie, state in states.items()}},
+                         indent=2))
+        return
+    for index, (bogie, state) in enumerate(states.items()):
+        if index:
+            print()
+        print_state(state, f"{source} [{bogie} bogie]", as_json=False, top=top)

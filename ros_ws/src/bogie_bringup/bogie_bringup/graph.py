@@ -17,6 +17,14 @@ back (``flow_gate``) while a hop of the damage path has MAX_BLOCKS_IN_FLIGHT blo
 way: as fast as possible then means as fast as the slowest damage consumer, with bounded
 queues.
 
+Both bogies of the half vehicle (``bogies=("leading", "trailing")``, ``bogie run --bogies``):
+the one dynamics simulation publishes each bogie's forces in its namespace (``bogie:
+leading,trailing``), a stress -> fatigue chain runs in each namespace (``/leading``,
+``/trailing``, as two_bogies.launch.xml runs them; the sections ``/**/stress_node`` apply to
+both), each fatigue node with its own checkpoint (``checkpoint.path`` with the bogie's name
+before the suffix: ``fatigue.leading.ckpt``), and one recorder and one dashboard in the root
+namespace see both. The gate and the end of the run count every chain.
+
 Monitoring never waits on recording: the recorder (and the dashboard) are not in the
 gate, so a recorder that fails (disk full), subscribes late or is slow never holds the
 damage path back. At the end of a finite run the runner gives a healthy recorder up to
@@ -46,6 +54,8 @@ NODE_CLASSES = {
     "recorder_node": "bogie_recording.recorder_node:RecorderNode",
     "dashboard_node": "bogie_dashboard.dashboard_node:DashboardNode",
 }
+#: The nodes of a bogie's chain: one of each per bogie, in the bogie's namespace.
+CHAIN_NODES = ("stress_node", "fatigue_node")
 
 
 # "single" (default): one thread runs every callback. "multi": rclpy's MultiThreadedExecutor,
@@ -97,6 +107,37 @@ def node_names_in(config_path: Path, extra_nodes: tuple[str, ...] = (),
     return names
 
 
+def bogie_checkpoint(path: str, bogie: str) -> str:
+    """A bogie's own checkpoint file: the bogie's name before the suffix ("" stays "")."""
+    if not path:
+        return path
+    path_ = Path(path)
+    return str(path_.with_name(f"{path_.stem}.{bogie}{path_.suffix}"))
+
+
+def chain_overrides(config_path: Path, bogies: tuple[str, ...], overrides: dict | None) -> dict[str, dict]:
+    """Per node key of a several-bogie graph ("dynamics_node", "leading/fatigue_node", ...), the
+    overrides that make it: the source simulates every bogie, each fatigue node keeps its own
+    checkpoint, the dashboard shows every bogie; the chains' other overrides apply to each. A
+    chain node gets its whole section as overrides: a section keyed ``stress_node`` (not
+    ``/**/stress_node``) would not reach ``/leading/stress_node`` through ``--params-file``."""
+    checked = check_config(config_path, overrides)
+    source = next((name for name in checked if name in SOURCES), None)
+    if source != "dynamics_node":
+        raise GraphConfigError(f"{config_path}: several bogies ({','.join(bogies)}) need the dynamics simulation "
+                               f"(dynamics_node), which computes them together; found {source}")
+    out = {name: dict((overrides or {}).get(name, {})) for name in checked if name not in CHAIN_NODES}
+    out["dynamics_node"]["bogie"] = ",".join(bogies)
+    out.setdefault("dashboard_node", {}).setdefault("bogies", ",".join(bogies))
+    for name in CHAIN_NODES:
+        for bogie in bogies:
+            values = dict(checked.get(name, {}))   # the file's section, with the overrides applied
+            if name == "fatigue_node":
+                values["checkpoint.path"] = bogie_checkpoint(checked.get(name, {}).get("checkpoint.path", ""), bogie)
+            out[f"{bogie}/{name}"] = values
+    return out
+
+
 class FiniteRun:
     """``run()`` of a graph to the end of a finite run, on its ``counters()`` (graph_counters):
     spin ``executor`` until the damage path is drained, then let a healthy recorder catch up."""
@@ -146,6 +187,7 @@ class Graph(FiniteRun):
     overrides: dict[str, dict] | None = None
     extra_nodes: tuple[str, ...] = ()
     executor: str = "single"
+    bogies: tuple[str, ...] = ()   # several bogies' chains, one namespace each (module doc); () = one chain
 
     def __post_init__(self) -> None:
         import rclpy
@@ -155,6 +197,8 @@ class Graph(FiniteRun):
 
         self.config_path = Path(self.config_path)
         names = node_names_in(self.config_path, self.extra_nodes, self.overrides)
+        self.bogies = tuple(self.bogies)
+        per_node = chain_overrides(self.config_path, self.bogies, self.overrides) if self.bogies else self.overrides
         localhost_discovery_by_default()
         self.context = Context()
         init_kwargs = {"domain_id": self.domain_id} if self.domain_id is not None else {}
@@ -167,14 +211,19 @@ class Graph(FiniteRun):
         self.nodes = {}
         try:
             for name in names:
-                extra = [Parameter(k, value=v) for k, v in (self.overrides or {}).get(name, {}).items()]
-                node = node_class(name)(context=self.context, parameter_overrides=extra)
-                self.nodes[name] = node
-                self.executor.add_node(node)
+                for bogie in (self.bogies if self.bogies and name in CHAIN_NODES else ("",)):
+                    key = f"{bogie}/{name}" if bogie else name
+                    extra = [Parameter(k, value=v) for k, v in (per_node or {}).get(key, {}).items()]
+                    namespace = {"namespace": "/" + bogie} if bogie else {}
+                    node = node_class(name)(context=self.context, parameter_overrides=extra, **namespace)
+                    self.nodes[key] = node
+                    self.executor.add_node(node)
         except BaseException:
             self.close()
             raise
         self.source_name = next(name for name in names if name in SOURCES)
+        #: The namespaces of the chains: the bogies, or "" (the root namespace) for one chain.
+        self.chains = self.bogies or ("",)
 
         self.source.flow_gate = lambda: self.blocks_in_flight() < MAX_BLOCKS_IN_FLIGHT
 
@@ -184,11 +233,11 @@ class Graph(FiniteRun):
 
     def counters(self) -> dict[str, dict[str, int]]:
         """Every node's counters (``graph_counters.node_counters``), read off the nodes."""
-        return {name: node_counters(name, node) for name, node in self.nodes.items()}
+        return {name: node_counters(name, node, self.chains) for name, node in self.nodes.items()}
 
     def blocks_in_flight(self) -> int:
         """Largest number of blocks published on a hop of the damage path and not yet received
-        at its end (source -> stress_node, stress_node -> fatigue_node)."""
+        at its end (source -> stress_node, stress_node -> fatigue_node), over every chain."""
         return blocks_in_flight(self.counters())
 
     def close(self) -> None:

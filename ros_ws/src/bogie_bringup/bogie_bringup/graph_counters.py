@@ -10,7 +10,8 @@ process (``graph.Graph``) the counters are read off the node objects; across pro
 (``process_graph.ProcessGraph``) each node's process publishes its own on ``COUNTERS_TOPIC``
 (``node_process``) and the source's gate and the runner read them there. Both decide with
 ``blocks_in_flight`` and ``drained`` below, on the same snapshot: ``{node name: {counter:
-value}}`` as ``node_counters`` makes it.
+value}}`` as ``node_counters`` makes it. A graph of several bogies (``Graph(bogies=...)``) names
+its chains' nodes ``<bogie>/stress_node`` and ``<bogie>/fatigue_node``: every chain is a hop.
 """
 from __future__ import annotations
 
@@ -32,16 +33,19 @@ RECORDER_QUIET_S = 0.3
 COUNTERS_TOPIC = "/bogie/_graph_counters"   # hidden (a "_" name): not recorded, not listed by default
 
 
-def node_counters(name: str, node) -> dict[str, int]:
-    """The counters of node ``name`` that ``blocks_in_flight`` reads (integers)."""
-    if name in SOURCES:
+def node_counters(name: str, node, bogies: tuple[str, ...] = ("",)) -> dict[str, int]:
+    """The counters of node ``name`` (``<bogie>/<name>`` in a chain) that ``blocks_in_flight``
+    reads (integers); the recorder's count the blocks of every bogie's namespace (``""``: root)."""
+    kind = name.rsplit("/", 1)[-1]
+    if kind in SOURCES:
         return {"published": node.blocks_published, "finished": int(bool(getattr(node, "finished", False)))}
-    if name == "stress_node":
+    if kind == "stress_node":
         return {"received": node.blocks_received, "published": node.blocks_published}
-    if name == "fatigue_node":
+    if kind == "fatigue_node":
         return {"received": node.blocks_received}
-    if name == "recorder_node":
-        return {"recorded": node.messages_recorded(FORCE_TOPIC) + node.messages_recorded(STRESS_TOPIC),
+    if kind == "recorder_node":
+        return {"recorded": sum(node.messages_recorded(topics.absolute(topic, "/" + bogie))
+                                for bogie in bogies for topic in (topics.FORCES, topics.STRESS)),
                 "healthy": int(bool(node.healthy)),
                 **{key: 1 for key, topic in (("takes_forces", FORCE_TOPIC), ("takes_stress", STRESS_TOPIC))
                    if node.selection.takes(topic)}}
@@ -55,12 +59,13 @@ def blocks_in_flight(counters: dict[str, dict[str, int]]) -> int:
     source = next((counters[name] for name in SOURCES if name in counters), None)
     if source is None:
         return 0
-    stress, fatigue = counters.get("stress_node"), counters.get("fatigue_node")
     lags = [0]
-    if stress is not None:
-        lags.append(source["published"] - stress["received"])
-        if fatigue is not None:
-            lags.append(stress["published"] - fatigue["received"])
+    for name, stress in counters.items():
+        if name.rsplit("/", 1)[-1] == "stress_node":   # a chain: its fatigue node has its prefix
+            lags.append(source["published"] - stress["received"])
+            fatigue = counters.get(name.removesuffix("stress_node") + "fatigue_node")
+            if fatigue is not None:
+                lags.append(stress["published"] - fatigue["received"])
     return max(lags)
 
 

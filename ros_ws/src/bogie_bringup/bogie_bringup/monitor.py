@@ -1,7 +1,8 @@
 """A passive node of the graph runner: watches progress and fetches the final fatigue state.
 
 It only subscribes (forces for distance and speed, the fatigue state) and calls the
-fatigue node's ``get_state`` service; it changes nothing in the graph.
+fatigue node's ``get_state`` service; it changes nothing in the graph. Its names are relative:
+a monitor made in a bogie's namespace (``namespace="/leading"``) watches that bogie's chain.
 """
 from __future__ import annotations
 
@@ -26,7 +27,7 @@ class GraphMonitor(Node):
         self.latest_state: FatigueState | None = None
         self.create_subscription(ForceBlock, topics.FORCES, self._on_forces, BLOCK_QOS)
         self.create_subscription(FatigueState, topics.FATIGUE_STATE, self._on_state, STATE_QOS)
-        self._client = self.create_client(GetFatigueState, f"/{fatigue_node}/get_state")
+        self._client = self.create_client(GetFatigueState, f"{fatigue_node}/get_state")
 
     def _on_forces(self, msg: ForceBlock) -> None:
         self.distance_m = msg.distance_m + msg.speed_m_s * msg.sample_period_s * msg.n_samples

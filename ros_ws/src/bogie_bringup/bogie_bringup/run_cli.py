@@ -7,6 +7,10 @@ from PROCESSES_FROM_CORES cores on, one process below. bench/bench_graph.py meas
 and the dashboard answers while the graph runs as fast as possible; in one process it does
 not scale (the GIL) and the dashboard waits on the graph; on one core, one process saves
 the serialisation between the nodes.
+
+``--bogies leading,trailing``: both bogies of the half vehicle from one simulation, a chain
+each in its namespace (graph.py), recorded in one bag, a checkpoint and a table per bogie (JSON:
+``bogies``); in one process (a ProcessGraph of several chains is not made yet).
 """
 from __future__ import annotations
 
@@ -15,7 +19,7 @@ from pathlib import Path
 
 
 from .builtin_frame import BUILTIN, builtin_hotspot_table
-from .damage_table import print_state
+from .damage_table import print_bogie_states, print_state
 from .graph import EXECUTORS, Graph, GraphConfigError, node_names_in
 from .methods import add_argument as add_method_argument
 from .methods import with_method
@@ -66,13 +70,26 @@ def with_table_digest(config: Path, overrides: dict) -> dict:
     return {**overrides, "recorder_node": {**recorder, "table_digest": sha256_of(Path(path))}}
 
 
-def run_graph(config: Path, *, dashboard: bool = False, timeout_s: float | None = None,
-              overrides: dict | None = None, domain_id: int | None = None, quiet: bool = False,
-              executor: str = "single", method: str | None = None, processes: bool = False):
+def run_graph(config: Path, **options):
+    """Run one configuration (see :func:`run_graph_states`); returns the final FatigueState message."""
+    return run_graph_states(config, **options)[""]
+
+
+def run_graph_states(config: Path, *, dashboard: bool = False, timeout_s: float | None = None,
+                     overrides: dict | None = None, domain_id: int | None = None, quiet: bool = False,
+                     executor: str = "single", method: str | None = None, processes: bool = False,
+                     bogies: tuple[str, ...] = ()) -> dict:
     """Run one configuration (with the ``method`` preset laid over it, if given; in one process, or
-    one process per node); returns the final FatigueState message."""
+    one process per node), with a chain per bogie of ``bogies`` (none: one chain in the root
+    namespace); returns the final FatigueState message of each chain, ``{bogie: state}``
+    (``{"": state}`` for one chain). Each state is fetched with ``write_checkpoint``, so each
+    chain's checkpoint is written."""
     from .monitor import GraphMonitor
     from .process_graph import ProcessGraph
+
+    if bogies and processes:
+        raise GraphConfigError("--bogies runs in one process (--one-process): one process per node of several "
+                               "chains is not made yet")
 
     if "fatigue_node" not in node_names_in(config):
         raise GraphConfigError(f"{config}: no fatigue_node section: bogie run ends with the fatigue node's "
@@ -82,10 +99,15 @@ def run_graph(config: Path, *, dashboard: bool = False, timeout_s: float | None 
     if processes:
         graph = ProcessGraph(config, domain_id=domain_id, overrides=overrides, extra_nodes=extra)
     else:
-        graph = Graph(config, domain_id=domain_id, overrides=overrides, extra_nodes=extra, executor=executor)
+        graph = Graph(config, domain_id=domain_id, overrides=overrides, extra_nodes=extra, executor=executor,
+                      bogies=tuple(bogies))
     with graph:
-        monitor = GraphMonitor(context=graph.context)
-        graph.executor.add_node(monitor)
+        chains = graph.chains if not processes else ("",)
+        monitors = {bogie: GraphMonitor(context=graph.context, **({"namespace": "/" + bogie} if bogie else {}))
+                    for bogie in chains}
+        for monitor in monitors.values():
+            graph.executor.add_node(monitor)
+        monitor = next(iter(monitors.values()))   # progress: the first chain's distance
         if processes:
             graph.start()
         if dashboard:
@@ -97,21 +119,37 @@ def run_graph(config: Path, *, dashboard: bool = False, timeout_s: float | None 
         progress.close()
         if not finished:
             raise TimeoutError(f"the run of {config} did not finish within {timeout_s} s")
-        state = monitor.fetch_state(graph.executor)
-        graph.executor.remove_node(monitor)
-        monitor.destroy_node()
-    return state
+        states = {bogie: monitor.fetch_state(graph.executor) for bogie, monitor in monitors.items()}
+        for monitor in monitors.values():
+            graph.executor.remove_node(monitor)
+            monitor.destroy_node()
+    return states
+
+
+def parse_bogies(text: str | None) -> tuple[str, ...]:
+    """``--bogies leading,trailing`` as names (namespaces); None or "" = one chain, no namespace."""
+    names = tuple(name.strip() for name in (text or "").split(",") if name.strip())
+    if len(set(names)) != len(names):
+        raise GraphConfigError(f"--bogies: a bogie named twice in {text!r}")
+    if any(not name.isidentifier() for name in names):
+        raise GraphConfigError(f"--bogies: {text!r}: names must be namespace names (letters, digits, _)")
+    return names
 
 
 def cmd_run(args) -> int:
     config = Path(args.config) if args.config else default_config()
-    processes = processes_by_default(args.executor) if args.processes is None else args.processes
+    bogies = parse_bogies(args.bogies)
+    default = processes_by_default(args.executor) and not bogies   # several bogies: one process
+    processes = default if args.processes is None else args.processes
     if processes and args.executor != "single":
         raise ValueError(f"--executor {args.executor} is an executor of the one-process graph: add --one-process")
-    state = run_graph(config, dashboard=args.dashboard, timeout_s=args.timeout, quiet=args.json,
-                      executor=args.executor, method=args.method, processes=processes)
+    states = run_graph_states(config, dashboard=args.dashboard, timeout_s=args.timeout, quiet=args.json,
+                              executor=args.executor, method=args.method, processes=processes, bogies=bogies)
     source = f"{config} (method {args.method})" if args.method else str(config)
-    print_state(state, source, as_json=args.json, top=args.top, config=str(config), method=args.method)
+    if bogies:
+        print_bogie_states(states, source, as_json=args.json, top=args.top, config=str(config), method=args.method)
+    else:
+        print_state(states[""], source, as_json=args.json, top=args.top, config=str(config), method=args.method)
     return 0
 
 
@@ -123,6 +161,10 @@ def register(subparsers) -> None:
                                                "table.")
     parser.add_argument("--config", help="ROS 2 parameter file (default: the package's default.yaml)")
     parser.add_argument("--dashboard", action="store_true", help="also start the dashboard and print its URL")
+    parser.add_argument("--bogies", metavar="LIST",
+                        help="several bogies from one simulation, a stress -> fatigue chain each in its namespace "
+                             "(leading,trailing: the half vehicle), one bag, a checkpoint and a table per bogie; "
+                             "one process")
     parser.add_argument("--executor", choices=EXECUTORS, default="single",
                         help="of the one-process graph: single (default): one thread; multi: rclpy's "
                              "MultiThreadedExecutor, measured far slower under the GIL (bench/bench_graph.py); "

@@ -1,7 +1,7 @@
 """ROS 2 node ``dashboard_node``: the live damage dashboard in a browser.
 
-Subscribes to ``/bogie/fatigue_state`` (bogie_msgs/FatigueState), ``/bogie/stress``
-(StressBlock), ``/bogie/forces`` (ForceBlock) and ``/diagnostics``
+Subscribes to ``bogie/fatigue_state`` (bogie_msgs/FatigueState), ``bogie/stress``
+(StressBlock), ``bogie/forces`` (ForceBlock) of each bogie shown and ``/diagnostics``
 (diagnostic_msgs/DiagnosticArray), keeps what the page shows in a bounded
 :class:`~bogie_dashboard.state.DashboardState` and serves the page with
 :class:`~bogie_dashboard.server.DashboardServer`. It publishes its own status
@@ -15,11 +15,14 @@ publishers alike).
 
 Parameters (read-only, set at start): ``address`` (default 127.0.0.1), ``port`` (0 picks a
 free port), ``token`` or ``token_file`` (required for a non-loopback address),
-``update_rate_hz`` and ``window_s``. A refused setting ends the program with status 2 and
-a one-line error.
+``update_rate_hz``, ``window_s`` and ``bogies`` ("": the node's own namespace's topics;
+"leading,trailing": the chains in those namespaces, below the node's, as ``bogie run --bogies``
+and two_bogies.launch.xml run them; the page then has a selector per bogie). A refused
+setting ends the program with status 2 and a one-line error.
 """
 from __future__ import annotations
 
+import functools
 import sys
 from pathlib import Path
 
@@ -39,6 +42,7 @@ from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from . import (DashboardConfigError, DashboardInputError, DashboardServer, DashboardState, DiagnosticEntry,
                FatigueSummary)
+from .state import bogie_topic
 from .trace_buffer import TraceInputError
 
 _VIEWER_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
@@ -55,6 +59,8 @@ PARAMETERS = (
     ParameterSpec("token_file", "", "File holding the access token (first line), instead of the token parameter."),
     ParameterSpec("update_rate_hz", 4.0, "Page updates per second (server-sent events).", 0.1, 100.0),
     ParameterSpec("window_s", 20.0, "Length of the stress and force traces shown [s].", 0.1, 3600.0),
+    ParameterSpec("bogies", "", "Bogies shown: \"\" = the topics of the node's own namespace; a comma-separated "
+                  "list (leading,trailing) = the bogie/... topics of each namespace of that name."),
 )
 
 
@@ -87,7 +93,17 @@ def fatigue_summary(msg: FatigueState) -> FatigueSummary:
         critical_damage=msg.critical_damage, critical_index=msg.critical_index,
         elapsed_s=msg.elapsed_s, distance_m=msg.distance_m, last_sequence=msg.last_sequence,
         blocks_accepted=msg.blocks_accepted, blocks_rejected=msg.blocks_rejected,
-        sequence_gaps=msg.sequence_gaps)
+        last_source_name=msg.last_source_name, last_run_id=msg.last_run_id, sequence_gaps=msg.sequence_gaps)
+
+
+def bogie_namespaces(node_namespace: str, bogies: str) -> tuple[str, ...]:
+    """The namespaces (without the leading slash) whose bogie/... topics the node shows:
+    its own for ``bogies`` "", else each comma-separated name below its own."""
+    own = node_namespace.strip("/")
+    names = [name.strip().strip("/") for name in bogies.split(",")] if bogies.strip() else [""]
+    if any(not name for name in names) and len(names) > 1:
+        raise DashboardConfigError(f"bogies: an empty name in {bogies!r}")
+    return tuple("/".join(part for part in (own, name) if part) for name in names)
 
 
 def diagnostic_entries(msg: DiagnosticArray) -> list[DiagnosticEntry]:
@@ -108,16 +124,21 @@ class DashboardNode(Node):
         values = declare_parameters(self, self.PARAMETERS)
         try:
             token = self._token(values["token"], values["token_file"])
-            self._state = DashboardState(window_s=float(values["window_s"]))
+            namespaces = bogie_namespaces(self.get_namespace(), values["bogies"])
+            self._state = DashboardState(window_s=float(values["window_s"]), bogies=namespaces)
             self._server = DashboardServer(
                 self._state.snapshot, address=values["address"], port=values["port"], token=token,
                 update_rate_hz=float(values["update_rate_hz"]), log=self.get_logger().debug)
-        except (DashboardConfigError, TraceInputError) as error:
+        except (DashboardConfigError, DashboardInputError, TraceInputError) as error:
             self.destroy_node()
             raise DashboardConfigError(str(error)) from error
-        self.create_subscription(FatigueState, topics.FATIGUE_STATE, self._on_fatigue, STATE_QOS)
-        self.create_subscription(StressBlock, topics.STRESS, self._on_stress, _VIEWER_QOS)
-        self.create_subscription(ForceBlock, topics.FORCES, self._on_forces, _VIEWER_QOS)
+        for bogie in namespaces:
+            self.create_subscription(FatigueState, bogie_topic(bogie, "fatigue"),
+                                     functools.partial(self._on_fatigue, bogie), STATE_QOS)
+            self.create_subscription(StressBlock, bogie_topic(bogie, "stress"),
+                                     functools.partial(self._on_stress, bogie), _VIEWER_QOS)
+            self.create_subscription(ForceBlock, bogie_topic(bogie, "forces"),
+                                     functools.partial(self._on_forces, bogie), _VIEWER_QOS)
         self.create_subscription(DiagnosticArray, topics.DIAGNOSTICS, self._on_diagnostics, _VIEWER_QOS)
         self._report = Diagnostics(self)
         steady_timer(self, 1.0, self._publish_status)
@@ -146,28 +167,28 @@ class DashboardNode(Node):
     def _warn(self, topic: str, error: Exception) -> None:
         self.get_logger().warning(f"{topic}: message not shown: {error}", throttle_duration_sec=5.0)
 
-    def _on_fatigue(self, msg: FatigueState) -> None:
+    def _on_fatigue(self, bogie: str, msg: FatigueState) -> None:
         try:
-            self._state.update_fatigue(fatigue_summary(msg))
+            self._state.update_fatigue(fatigue_summary(msg), bogie=bogie)
         except DashboardInputError as error:
-            self._warn(topics.FATIGUE_STATE, error)
+            self._warn(bogie_topic(bogie, "fatigue"), error)
 
-    def _on_stress(self, msg: StressBlock) -> None:
+    def _on_stress(self, bogie: str, msg: StressBlock) -> None:
         try:
             data = block_array(msg.data_pa, msg.n_samples, len(msg.element_ids), "StressBlock.data_pa")
             self._state.add_stress_block(
                 stamp_seconds(msg.header.stamp), msg.sample_period_s, list(msg.element_ids),
-                list(msg.points), list(msg.labels), msg.measure, data, msg.speed_m_s, msg.distance_m)
+                list(msg.points), list(msg.labels), msg.measure, data, msg.speed_m_s, msg.distance_m, bogie=bogie)
         except (DashboardInputError, TraceInputError) as error:
-            self._warn(topics.STRESS, error)
+            self._warn(bogie_topic(bogie, "stress"), error)
 
-    def _on_forces(self, msg: ForceBlock) -> None:
+    def _on_forces(self, bogie: str, msg: ForceBlock) -> None:
         try:
             data = block_array(msg.data_n, msg.n_samples, len(msg.channel_names), "ForceBlock.data_n")
             self._state.add_force_block(stamp_seconds(msg.header.stamp), msg.sample_period_s,
-                                        list(msg.channel_names), data, msg.speed_m_s, msg.distance_m)
+                                        list(msg.channel_names), data, msg.speed_m_s, msg.distance_m, bogie=bogie)
         except (DashboardInputError, TraceInputError) as error:
-            self._warn(topics.FORCES, error)
+            self._warn(bogie_topic(bogie, "forces"), error)
 
     def _on_diagnostics(self, msg: DiagnosticArray) -> None:
         self._state.update_diagnostics(diagnostic_entries(msg))

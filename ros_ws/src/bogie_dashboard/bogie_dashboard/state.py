@@ -4,8 +4,14 @@ The ROS node feeds this from four topics (converted to the plain values below, s
 module needs no ROS); the HTTP server asks for :meth:`DashboardState.snapshot` a few
 times a second and sends it to every open page. Everything is bounded: the latest fatigue
 state, two :class:`~.trace_buffer.MinMaxTraceBuffer` traces (stress of every hotspot and
-the suspension forces) of a fixed window, and at most ``max_diagnostics`` diagnostic
-statuses (the least recently updated one is dropped first).
+the suspension forces) of a fixed window per bogie, and at most ``max_diagnostics``
+diagnostic statuses (the least recently updated one is dropped first).
+
+Several bogies (``bogies=("leading", "trailing")``: the chains of ``bogie run --bogies``, one
+namespace each) are kept apart: each has its own fatigue state, traces, motion and topic
+counts, and the snapshot lists them all under ``bogies`` (the first one's values also stand at
+the top level, as with one bogie). The default, one bogie named ``""``, is the root namespace's
+``/bogie/...`` topics.
 
 Derived values are kept to one: a hotspot's damage as a fraction of the critical Miner sum,
 ``damage_with_residue / critical_damage`` (Palmgren-Miner rule: failure is predicted when
@@ -23,14 +29,15 @@ from dataclasses import dataclass
 from typing import Callable, Sequence
 
 import numpy as np
+from bogie_common import topics
 
 from .trace_buffer import MinMaxTraceBuffer, TraceWindow
 
 #: diagnostic_msgs/DiagnosticStatus levels (OK, WARN, ERROR, STALE) by their byte value.
 LEVEL_NAMES = {0: "OK", 1: "WARN", 2: "ERROR", 3: "STALE"}
 
-#: Topic names whose receipt the state counts (shown as "last message ... s ago").
-TOPICS = ("/bogie/fatigue_state", "/bogie/stress", "/bogie/forces", "/diagnostics")
+#: What each bogie's topics carry, by kind: the relative names of bogie_common.topics.
+BOGIE_TOPICS = {"fatigue": topics.FATIGUE_STATE, "stress": topics.STRESS, "forces": topics.FORCES}
 
 _MAX_VALUES_PER_STATUS = 16
 _MAX_TEXT = 200
@@ -63,6 +70,8 @@ class FatigueSummary:
     critical_index: int
     elapsed_s: float
     distance_m: float
+    last_source_name: str
+    last_run_id: str
     last_sequence: int
     blocks_accepted: int
     blocks_rejected: int
@@ -129,68 +138,109 @@ def _clip_text(text: str) -> str:
     return text if len(text) <= _MAX_TEXT else text[:_MAX_TEXT - 1] + "\u2026"
 
 
+def bogie_topic(bogie: str, kind: str) -> str:
+    """The absolute topic of a bogie's ``kind`` ("fatigue", "stress", "forces"): the relative
+    name in the bogie's namespace (``""``: the root namespace)."""
+    return topics.absolute(BOGIE_TOPICS[kind], "/" + bogie)
+
+
+class _BogieView:
+    """What the page shows of one bogie: its fatigue state, traces, motion and topic counts."""
+
+    def __init__(self, name: str, window_s: float, n_buckets: int):
+        self.name = name
+        self.stress = MinMaxTraceBuffer(window_s, n_buckets)
+        self.forces = MinMaxTraceBuffer(window_s, n_buckets)
+        self.stress_labels: dict[str, str] = {}
+        self.stress_measure = ""
+        self.fatigue: FatigueSummary | None = None
+        self.motion: dict | None = None
+        self.topic = {kind: bogie_topic(name, kind) for kind in BOGIE_TOPICS}
+
+
 class DashboardState:
-    """Thread-safe, bounded store of the latest values (written by ROS callbacks, read by HTTP)."""
+    """Thread-safe, bounded store of the latest values (written by ROS callbacks, read by HTTP).
+
+    ``bogies`` names the bogies shown (namespaces without the slash; ``""`` the root
+    namespace); the ``bogie`` argument of the update methods picks one (None: the first).
+    """
 
     def __init__(self, window_s: float = 20.0, n_buckets: int = 300, max_diagnostics: int = 32,
-                 clock: Callable[[], float] = time.monotonic):
+                 clock: Callable[[], float] = time.monotonic, bogies: Sequence[str] = ("",)):
         if not (isinstance(max_diagnostics, int) and max_diagnostics >= 1):
             raise DashboardInputError(f"max_diagnostics: must be an integer >= 1, got {max_diagnostics!r}")
+        if not bogies or len(set(bogies)) != len(bogies) or any(not isinstance(b, str) for b in bogies):
+            raise DashboardInputError(f"bogies: one or more distinct names expected, got {list(bogies)!r}")
         self._lock = threading.Lock()
         self._clock = clock
-        self._stress = MinMaxTraceBuffer(window_s, n_buckets)
-        self._forces = MinMaxTraceBuffer(window_s, n_buckets)
-        self._stress_labels: dict[str, str] = {}
-        self._stress_measure = ""
-        self._fatigue: FatigueSummary | None = None
-        self._motion: dict | None = None
+        self._bogies = {name: _BogieView(name, window_s, n_buckets) for name in bogies}
+        self._window_s = next(iter(self._bogies.values())).stress.window_s
         self._diagnostics: OrderedDict[str, tuple[DiagnosticEntry, float]] = OrderedDict()
         self._max_diagnostics = max_diagnostics
-        self._received = {topic: [0, None] for topic in TOPICS}
+        self._received = {topic: [0, None] for view in self._bogies.values() for topic in view.topic.values()}
+        self._received[topics.DIAGNOSTICS] = [0, None]
+
+    @property
+    def bogies(self) -> tuple[str, ...]:
+        """The bogies shown, in the order given."""
+        return tuple(self._bogies)
+
+    def _view(self, bogie: str | None) -> _BogieView:
+        if bogie is None:
+            return next(iter(self._bogies.values()))
+        if bogie not in self._bogies:
+            raise DashboardInputError(f"bogie {bogie!r}: not one of the bogies shown {list(self._bogies)}")
+        return self._bogies[bogie]
 
     def _count(self, topic: str) -> None:
         entry = self._received[topic]
         entry[0] += 1
         entry[1] = self._clock()
 
-    def update_fatigue(self, summary: FatigueSummary) -> None:
-        """Keep the newest fatigue state (a bad one raises and is not kept)."""
+    def update_fatigue(self, summary: FatigueSummary, bogie: str | None = None) -> None:
+        """Keep the newest fatigue state of a bogie (a bad one raises and is not kept)."""
         summary.validate()
+        view = self._view(bogie)
         with self._lock:
-            self._fatigue = summary
-            self._count("/bogie/fatigue_state")
+            view.fatigue = summary
+            self._count(view.topic["fatigue"])
 
     def add_stress_block(self, stamp_s: float, sample_period_s: float, element_ids: Sequence[int],
                          points: Sequence[str], labels: Sequence[str], measure: str,
-                         data_pa: np.ndarray, speed_m_s: float, distance_m: float) -> None:
+                         data_pa: np.ndarray, speed_m_s: float, distance_m: float,
+                         bogie: str | None = None) -> None:
         """Add a StressBlock: ``data_pa`` shaped (n_samples, n_hotspots) [Pa]."""
         if not len(element_ids) == len(points) == len(labels):
             raise DashboardInputError(
                 f"StressBlock: element_ids ({len(element_ids)}), points ({len(points)}) and "
                 f"labels ({len(labels)}) must have one entry per hotspot")
         keys = tuple(hotspot_key(e, p) for e, p in zip(element_ids, points))
+        view = self._view(bogie)
         with self._lock:
-            self._stress.add_block(stamp_s, sample_period_s, keys, data_pa)
-            self._stress_labels = dict(zip(keys, labels))
-            self._stress_measure = measure
-            self._set_motion("/bogie/stress", stamp_s, speed_m_s, distance_m)
-            self._count("/bogie/stress")
+            view.stress.add_block(stamp_s, sample_period_s, keys, data_pa)
+            view.stress_labels = dict(zip(keys, labels))
+            view.stress_measure = measure
+            self._set_motion(view, "stress", stamp_s, speed_m_s, distance_m)
+            self._count(view.topic["stress"])
 
     def add_force_block(self, stamp_s: float, sample_period_s: float, channel_names: Sequence[str],
-                        data_n: np.ndarray, speed_m_s: float, distance_m: float) -> None:
+                        data_n: np.ndarray, speed_m_s: float, distance_m: float,
+                        bogie: str | None = None) -> None:
         """Add a ForceBlock: ``data_n`` shaped (n_samples, n_channels) [N]."""
+        view = self._view(bogie)
         with self._lock:
-            self._forces.add_block(stamp_s, sample_period_s, tuple(channel_names), data_n)
-            self._set_motion("/bogie/forces", stamp_s, speed_m_s, distance_m)
-            self._count("/bogie/forces")
+            view.forces.add_block(stamp_s, sample_period_s, tuple(channel_names), data_n)
+            self._set_motion(view, "forces", stamp_s, speed_m_s, distance_m)
+            self._count(view.topic["forces"])
 
-    def _set_motion(self, topic: str, stamp_s: float, speed_m_s: float, distance_m: float) -> None:
+    def _set_motion(self, view: _BogieView, kind: str, stamp_s: float, speed_m_s: float,
+                    distance_m: float) -> None:
         # Speed and distance come from the forces (the start of the graph); from the stress
         # blocks (which copy them) only while no force block has been seen.
-        if topic == "/bogie/stress" and self._received["/bogie/forces"][1] is not None:
+        if kind == "stress" and self._received[view.topic["forces"]][1] is not None:
             return
-        self._motion = {"topic": topic, "stamp_s": stamp_s, "speed_m_s": json_number(speed_m_s),
-                        "distance_m": json_number(distance_m)}
+        view.motion = {"topic": view.topic[kind], "stamp_s": stamp_s, "speed_m_s": json_number(speed_m_s),
+                       "distance_m": json_number(distance_m)}
 
     def update_diagnostics(self, statuses: Sequence[DiagnosticEntry]) -> None:
         """Keep the newest status of each name; past ``max_diagnostics`` names drop the one
@@ -202,30 +252,35 @@ class DashboardState:
                 self._diagnostics[status.name] = (status, now)
                 while len(self._diagnostics) > self._max_diagnostics:
                     self._diagnostics.popitem(last=False)
-            self._count("/diagnostics")
+            self._count(topics.DIAGNOSTICS)
 
     def snapshot(self) -> dict:
-        """Everything the page shows, as plain JSON-ready values (SI units)."""
+        """Everything the page shows, as plain JSON-ready values (SI units): per bogie under
+        ``bogies`` (in order), the first bogie's also at the top level."""
         with self._lock:
             now = self._clock()
-            fatigue = self._fatigue
-            stress = self._stress.window()
-            forces = self._forces.window()
-            stress_labels = dict(self._stress_labels)
-            measure = self._stress_measure
-            motion = dict(self._motion) if self._motion else None
+            taken = [(view, view.fatigue, view.stress.window(), view.forces.window(), dict(view.stress_labels),
+                      view.stress_measure, dict(view.motion) if view.motion else None)
+                     for view in self._bogies.values()]
             # Sorted by name, so that rows keep their place on the page.
             diagnostics = sorted(((status, now - seen) for status, seen in self._diagnostics.values()),
                                  key=lambda item: item[0].name)
-            topics = self._topics(now)
-        return {
-            "window_s": self._stress.window_s,
-            "fatigue": self._fatigue_json(fatigue, topics["/bogie/fatigue_state"]["age_s"]),
-            "stress": self._stress_json(stress, fatigue, stress_labels, measure),
+            seen = self._topics(now)
+        bogies = [{
+            "name": view.name,
+            "fatigue": self._fatigue_json(fatigue, seen[view.topic["fatigue"]]["age_s"]),
+            "stress": self._stress_json(stress, fatigue, labels, measure),
             "forces": self._forces_json(forces),
             "motion": motion,
+            "topics": {topic: seen[topic] for topic in view.topic.values()},
+        } for view, fatigue, stress, forces, labels, measure, motion in taken]
+        first = {key: value for key, value in bogies[0].items() if key not in ("name", "topics")}
+        return {
+            "window_s": self._window_s,
+            **first,
+            "bogies": bogies,
             "diagnostics": [self._status_json(status, age) for status, age in diagnostics],
-            "topics": topics,
+            "topics": seen,
         }
 
     def topics(self) -> dict[str, dict]:
@@ -262,6 +317,7 @@ class DashboardState:
             "critical_damage": f.critical_damage, "critical_index": int(f.critical_index),
             "sn_curve": f.sn_curve, "mean_stress_model": f.mean_stress_model,
             "elapsed_s": json_number(f.elapsed_s), "distance_m": json_number(f.distance_m),
+            "last_source_name": f.last_source_name, "last_run_id": f.last_run_id,
             "last_sequence": int(f.last_sequence), "blocks_accepted": int(f.blocks_accepted),
             "blocks_rejected": int(f.blocks_rejected), "sequence_gaps": int(f.sequence_gaps),
             "hotspots": hotspots,

@@ -143,6 +143,51 @@ def test_topics_reach_the_page_state_unchanged(ros_context, spun):
     assert snap["stress"] is None  # the malformed block was refused
 
 
+def test_the_state_json_carries_both_bogies_with_their_stream_identity(ros_context, spun):
+    """bogies: leading,trailing: each bogie's state from its namespace's topic, kept apart, each with
+    the run identity (source, run_id, sequence) its FatigueState carries; a root topic is not shown."""
+    node = spun(DashboardNode(context=ros_context, parameter_overrides=[
+        Parameter("port", value=0), Parameter("bogies", value="leading,trailing")]))
+    publisher = spun(rclpy.create_node("publisher", context=ros_context))
+    pubs = {ns: publisher.create_publisher(FatigueState, f"{ns}/bogie/fatigue_state", STATE_QOS)
+            for ns in ("/leading", "/trailing", "")}
+    sent = {}
+    for index, ns in enumerate(("/leading", "/trailing", "")):
+        msg = fatigue_message()
+        msg.header.frame_id = f"{ns.strip('/') or 'root'}_bogie"
+        msg.damage_with_residue = [1e-4 * (index + 1), 2e-4 * (index + 1)]
+        msg.last_source_name, msg.last_run_id, msg.last_sequence = "/dynamics_node", f"run-{index}", 10 + index
+        pubs[ns].publish(msg)
+        sent[ns] = msg
+
+    def both_shown():
+        snap = get_json(node.url + "state.json")
+        return snap if all(b["fatigue"] for b in snap["bogies"]) else None
+
+    snap = wait_for(both_shown, what="both bogies' states in /state.json")
+    assert [b["name"] for b in snap["bogies"]] == ["leading", "trailing"]
+    for bogie, ns in zip(snap["bogies"], ("/leading", "/trailing")):
+        f = bogie["fatigue"]
+        assert f["frame_id"] == sent[ns].header.frame_id
+        assert [h["damage"] for h in f["hotspots"]] == list(sent[ns].damage_with_residue)
+        assert (f["last_source_name"], f["last_run_id"], f["last_sequence"]) == (
+            "/dynamics_node", sent[ns].last_run_id, sent[ns].last_sequence)
+        assert bogie["topics"][f"{ns}/bogie/fatigue_state"]["count"] >= 1
+    assert snap["fatigue"] == snap["bogies"][0]["fatigue"]
+    assert "/bogie/fatigue_state" not in snap["topics"]  # the root namespace's is not one of the bogies
+
+
+def test_bogies_resolve_below_the_node_namespace():
+    from bogie_dashboard.dashboard_node import bogie_namespaces
+
+    assert bogie_namespaces("/", "") == ("",)
+    assert bogie_namespaces("/", "leading, trailing") == ("leading", "trailing")
+    assert bogie_namespaces("/train7", "leading,trailing") == ("train7/leading", "train7/trailing")
+    assert bogie_namespaces("/train7/leading", "") == ("train7/leading",)
+    with pytest.raises(DashboardConfigError, match="empty name"):
+        bogie_namespaces("/", "leading,,trailing")
+
+
 def test_a_dashboard_that_joins_late_shows_the_latched_state(ros_context, spun):
     """The fatigue node publishes with STATE_QOS (TRANSIENT_LOCAL, depth 1); a dashboard started
     afterwards gets the last state of the two sent, without a new publication."""

@@ -111,7 +111,8 @@ def summary(**changes) -> FatigueSummary:
         damage_rate_per_km=[1e-4, 1e-3, 0.0], damage_rate_per_hour=[1e-2, 1e-1, 0.0],
         remaining_life_km=[4780.0, 200.0, math.inf], remaining_life_hours=[47.8, 2.0, math.inf],
         sn_curve="FAT 71", mean_stress_model="none", critical_damage=0.5, critical_index=1,
-        elapsed_s=60.0, distance_m=1200.0, last_sequence=41, blocks_accepted=40,
+        elapsed_s=60.0, distance_m=1200.0, last_source_name="/dynamics_node",
+        last_run_id="6f1c2a9e-0000-4000-8000-000000000001", last_sequence=41, blocks_accepted=40,
         blocks_rejected=1, sequence_gaps=2)
     fields.update(changes)
     return FatigueSummary(**fields)
@@ -129,7 +130,37 @@ def test_snapshot_carries_the_fatigue_values_and_fractions_of_d_crit():
     assert [h["key"] for h in f["hotspots"]] == ["11/centroid", "22/z1", "33/corner:9"]
     assert f["hotspots"][2]["life_km"] == "Infinity" and f["hotspots"][2]["life_hours"] == "Infinity"
     assert (f["blocks_accepted"], f["blocks_rejected"], f["sequence_gaps"]) == (40, 1, 2)
+    assert (f["last_source_name"], f["last_run_id"], f["last_sequence"]) == (
+        "/dynamics_node", "6f1c2a9e-0000-4000-8000-000000000001", 41)
     assert snap["topics"]["/bogie/fatigue_state"]["count"] == 1
+    assert [b["name"] for b in snap["bogies"]] == [""] and snap["bogies"][0]["fatigue"] == f
+
+
+def test_two_bogies_are_kept_apart_each_with_its_stream_identity():
+    """Each bogie's state, traces and counts under its namespace's topics; the first one's also at the top."""
+    state = DashboardState(bogies=("leading", "trailing"))
+    state.update_fatigue(summary(frame_id="leading_bogie", last_run_id="run-a", last_sequence=7), bogie="leading")
+    state.update_fatigue(summary(frame_id="trailing_bogie", damage_with_residue=[0.1, 0.4, 0.0], last_run_id="run-b",
+                                 last_sequence=9), bogie="trailing")
+    state.add_force_block(1.0, 0.01, ["f1"], np.array([[5.0], [7.0]]), 20.0, 100.0, bogie="trailing")
+    snap = state.snapshot()
+    json.dumps(snap, allow_nan=False)
+    leading, trailing = snap["bogies"]
+    assert (leading["name"], trailing["name"]) == ("leading", "trailing")
+    assert (leading["fatigue"]["frame_id"], leading["fatigue"]["last_run_id"], leading["fatigue"]["last_sequence"]) \
+        == ("leading_bogie", "run-a", 7)
+    assert (trailing["fatigue"]["last_run_id"], trailing["fatigue"]["last_sequence"]) == ("run-b", 9)
+    assert [h["damage"] for h in trailing["fatigue"]["hotspots"]] == [0.1, 0.4, 0.0]
+    assert leading["forces"] is None and trailing["forces"]["channels"] == ["f1"]
+    assert trailing["motion"]["topic"] == "/trailing/bogie/forces"
+    assert trailing["topics"] == {"/trailing/bogie/fatigue_state": snap["topics"]["/trailing/bogie/fatigue_state"],
+                                  "/trailing/bogie/stress": snap["topics"]["/trailing/bogie/stress"],
+                                  "/trailing/bogie/forces": snap["topics"]["/trailing/bogie/forces"]}
+    assert snap["topics"]["/leading/bogie/forces"]["count"] == 0
+    assert snap["topics"]["/trailing/bogie/forces"]["count"] == 1
+    assert snap["fatigue"] == leading["fatigue"] and "/bogie/fatigue_state" not in snap["topics"]
+    with pytest.raises(DashboardInputError, match="not one of the bogies"):
+        state.update_fatigue(summary(), bogie="middle")
 
 
 @pytest.mark.parametrize("changes, field", [

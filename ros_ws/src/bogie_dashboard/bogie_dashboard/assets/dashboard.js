@@ -11,7 +11,6 @@
   const STALE_AFTER_S = 5;
   const DIAGNOSTIC_ROWS = 12;
   const FORCE_COLOURS = ["#60a5fa", "#34c17b", "#f0b429", "#c084fc", "#f472b6", "#2dd4bf", "#fb923c", "#a3e635"];
-  const TOPICS = ["/bogie/fatigue_state", "/bogie/stress", "/bogie/forces", "/diagnostics"];
 
   const $ = (id) => document.getElementById(id);
   function el(tag, cls, parent, ns) {
@@ -225,6 +224,10 @@
     setText($("sequence-gaps"), String(f.sequence_gaps));
     setAttr($("blocks-rejected"), "class", f.blocks_rejected ? "sev-warn" : "");
     setAttr($("sequence-gaps"), "class", f.sequence_gaps ? "sev-warn" : "");
+    // The run identity of the last accepted force block (FatigueState.last_*): a restarted
+    // source shows here as a new run.
+    setText($("stream-identity"), f.last_run_id
+      ? f.last_source_name + " · " + f.last_run_id + " · " + String(f.last_sequence) : "–");
     const c = f.hotspots[f.critical_index];
     const big = $("critical-damage");
     if (!c) {  // no hotspots (yet): nothing is critical, and no old numbers stay on the page
@@ -260,12 +263,6 @@
       const level = el("span", "chip", el("td", "", tr));
       diagRows.push({ tr, level, name: el("td", "", tr), message: el("td", "", tr), values: el("td", "values", tr) });
     }
-    const topics = $("topics");
-    for (const name of TOPICS) {
-      const tr = el("tr", "", topics);
-      el("td", "mono", tr).textContent = name;
-      topicRows[name] = { count: el("td", "", tr), age: el("td", "", tr) };
-    }
   }
 
   function renderHealth(diagnostics, topics) {
@@ -287,11 +284,40 @@
     const file = rec && (rec.values.find((kv) => kv[0] === "file_path")
       || rec.values.find((kv) => /file|path/i.test(kv[0])));
     setText($("recorder-file"), file ? file[1] : "–");
-    for (const name of TOPICS) {
-      const t = topics[name], row = topicRows[name];
-      setText(row.count, t ? String(t.count) : "0");
-      setText(row.age, t ? age(t.age_s) : "never");
+    // One row per topic the server counts (each bogie's three and /diagnostics), made once.
+    for (const name of Object.keys(topics)) {
+      if (!topicRows[name]) {
+        const tr = el("tr", "", $("topics"));
+        el("td", "mono", tr).textContent = name;
+        topicRows[name] = { count: el("td", "", tr), age: el("td", "", tr) };
+      }
+      setText(topicRows[name].count, String(topics[name].count));
+      setText(topicRows[name].age, age(topics[name].age_s));
     }
+  }
+
+  // ---- bogie selector (several bogies: bogie run --bogies, two_bogies.launch.xml) -------
+  let bogieNames = null, selectedBogie = null, lastSnap = null;
+  const bogieButtons = {};
+  function selectBogie(bogies) {
+    const names = bogies.map((b) => b.name), key = names.join(",");
+    if (key !== bogieNames) {
+      bogieNames = key;
+      const nav = $("bogies");
+      while (nav.firstChild) nav.removeChild(nav.firstChild);
+      for (const name of Object.keys(bogieButtons)) delete bogieButtons[name];
+      for (const name of names) {
+        const button = el("button", "bogie", nav);
+        button.type = "button";
+        button.textContent = name;
+        button.addEventListener("click", () => { selectedBogie = name; if (lastSnap) render(lastSnap, false); });
+        bogieButtons[name] = button;
+      }
+      setAttr(nav, "class", names.length > 1 ? "bogies" : "bogies hidden");
+      if (!names.includes(selectedBogie)) selectedBogie = names[0];
+    }
+    for (const name of names) setAttr(bogieButtons[name], "aria-pressed", String(name === selectedBogie));
+    return bogies.find((b) => b.name === selectedBogie) || bogies[0];
   }
 
   // ---- main --------------------------------------------------------------------------
@@ -320,19 +346,21 @@
     setText(pill, text);
   }
 
-  function render(snap) {
-    const f = snap.fatigue;
+  function render(snap, counted = true) {
+    lastSnap = snap;
+    const view = snap.bogies && snap.bogies.length ? selectBogie(snap.bogies) : snap;
+    const f = view.fatigue;
     renderFatigue(f);
-    if (snap.motion) {
-      setText($("speed"), sig(num(snap.motion.speed_m_s) * 3.6, 3));
-      setText($("distance"), sig(num(snap.motion.distance_m) / 1000, 4));
+    if (view.motion) {
+      setText($("speed"), sig(num(view.motion.speed_m_s) * 3.6, 3));
+      setText($("distance"), sig(num(view.motion.distance_m) / 1000, 4));
     }
     const w = snap.window_s;
-    const s = snap.stress;
+    const s = view.stress;
     setText($("stress-label"), s ? s.label + (s.measure ? " (" + s.measure.replace(/_/g, " ") + ")" : "") : "");
     stressPlot.update(w, s ? s.t_s : null, s ? [scaled(s.min_pa, 1e-6)] : [], s ? [scaled(s.max_pa, 1e-6)] : [],
       ["#ef5350"], "waiting for /bogie/stress and /bogie/fatigue_state");
-    const fo = snap.forces;
+    const fo = view.forces;
     if (fo) renderLegend(fo.channels);
     forcePlot.update(w, fo ? fo.t_s : null, fo ? fo.min_n.map((c) => scaled(c, 1e-3)) : [],
       fo ? fo.max_n.map((c) => scaled(c, 1e-3)) : [], FORCE_COLOURS, "waiting for /bogie/forces");
@@ -340,6 +368,7 @@
     if (!f) setConnection("wait", "waiting for data");
     else if (f.age_s > STALE_AFTER_S) setConnection("stale", "no fatigue update for " + sig(f.age_s, 2) + " s");
     else setConnection("live", "live");
+    if (!counted) return;  // a click on a bogie redraws the last snapshot: not a page update
     countRender();
     setText($("update-rate"), stats.ratePerS ? stats.ratePerS.toFixed(1) : "–");
   }
