@@ -91,12 +91,14 @@ def stress_values(config: Path, method: str | None = None) -> dict:
 
 
 def force_stage(config: Path, table, measure: str, threads=None):
-    """The stress node's ForceStage on ``table``: its plausibility bound and sequence rules."""
+    """The stress node's ForceStage on ``table``: its plausibility bound and sequence rules (its
+    stress counted without being formed, ``deferred``: the same bits, see
+    ``bogie_stress.superposed_rainflow``)."""
     from bogie_stress.force_stage import ForceStage
 
     values = stress_values(config)
     return ForceStage(table, measure, values["max_abs_force_n"], SequenceTracker(max_jump=values["max_sequence_jump"]),
-                      threads)
+                      threads, deferred=True)
 
 
 def stress_model(config: Path, table_path: str | None = None, all_points: bool = False,
@@ -147,7 +149,7 @@ def feed_bag(bag: str, monitor, table=None, measure: str | None = None, strict: 
     recorded stress blocks. Returns the monitor (see :func:`read_bag`)."""
     from bogie_stress.force_stage import ForceStage
 
-    stage = None if table is None else ForceStage(table, measure, threads=monitor.threads)
+    stage = None if table is None else ForceStage(table, measure, threads=monitor.threads, deferred=True)
     return read_bag(bag, monitor, stage, strict)[0]
 
 
@@ -230,7 +232,7 @@ class _Batch:
         else:
             stress = self.stage.superpose_blocks([forces for _, _, forces, _ in self.items])
             rows = np.cumsum([0] + [forces.shape[0] for _, _, forces, _ in self.items])
-            data = [stress[r0:r1] for r0, r1 in zip(rows[:-1], rows[1:])]
+            data = [stress] if len(self.items) == 1 else [stress[r0:r1] for r0, r1 in zip(rows[:-1], rows[1:])]
         self.monitor.accept_blocks([(block, hotspots, samples, msg.n_samples, msg.sample_period_s, msg.speed_m_s,
                                      msg.distance_m, msg.header.stamp.sec * 10 ** 9 + msg.header.stamp.nanosec)
                                     for (block, hotspots, _, msg), samples in zip(self.items, data)])

@@ -229,6 +229,63 @@ TILE_CHANNELS = 1024  # channels scanned together over the rows of a block: thei
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
+def row_marks(width):
+    """Scratch of :func:`row_events` for rows of up to ``width`` channels (a multiple of 8):
+    a flag per channel (zeros), the non-zero flag words, the flagged channels."""
+    return np.zeros(width, dtype=np.uint8), np.empty(width // 8, dtype=np.int64), np.empty(width + 8, dtype=np.int64)
+
+
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def row_events(row, prev, ds, at, marks, ev_at, ev_val, nev):
+    """The events of one row of a tile (``row`` after ``prev``, directions ``ds``, updated),
+    appended to ``ev_at``/``ev_val`` from ``nev`` as ``at + j`` for channel ``j`` of the tile
+    (see :func:`scan_reversals`); returns the new event count, or -1 if the row holds a NaN
+    or an infinity.
+
+    A branch-free loop (vectorised by the compiler) sets a flag per channel and updates its
+    direction; the flagged channels are then listed from the non-zero flag words, also
+    without branching (events are rare and unpredictable: a branch per channel would cost
+    more than the loop).  ``marks`` (:func:`row_marks`): its flags past the row's width must be 0.
+    """
+    w = row.size
+    flags, live, hits = marks
+    words = flags.view(np.uint64)
+    hit = np.uint8(0)
+    bad = np.uint8(0)
+    for j in range(w):                 # branch-free: vectorised
+        x = row[j]
+        p = prev[j]
+        d = ds[j]
+        up = x > p
+        down = x < p
+        f = (up & (d <= 0.0)) | (down & (d >= 0.0))
+        flags[j] = f
+        hit |= f
+        ds[j] = (1.0 if up else -1.0) if f else d
+        bad |= np.uint8((x - x) != 0.0)
+    if bad:
+        return -1
+    if not hit:
+        return nev
+    n_live = 0
+    for k in range((w + 7) // 8):      # the non-zero flag words
+        live[n_live] = k
+        n_live += words[k] != 0
+    n_hit = 0                          # their flagged channels, without branching: an
+    for i in range(n_live):            # unconditional store, the count advances on a flag
+        j0 = 8 * live[i]               # (flags past the row's end are 0)
+        for j in range(j0, j0 + 8):
+            hits[n_hit] = j
+            n_hit += flags[j]
+    cap = ev_at.size
+    for h in range(min(n_hit, max(cap - nev, 0))):     # the row's events that fit
+        j = hits[h]
+        ev_at[nev + h] = at + j
+        ev_val[nev + h] = prev[j]
+    return nev + n_hit
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
 def scan_reversals(block, c0, c1, prev_row, dirn, dscr, ev_at, ev_val):
     """First pass over channels ``c0..c1-1`` of ``block`` (n_samples, n_channels): find the
     events, check the values.
@@ -256,10 +313,7 @@ def scan_reversals(block, c0, c1, prev_row, dirn, dscr, ev_at, ev_val):
     """
     n, nc = block.shape
     cap = ev_at.size
-    flags = np.zeros(TILE_CHANNELS, dtype=np.uint8)
-    words = flags.view(np.uint64)
-    live = np.empty(TILE_CHANNELS // 8, dtype=np.int64)
-    hits = np.empty(TILE_CHANNELS + 8, dtype=np.int64)
+    marks = row_marks(TILE_CHANNELS)
     flat = block.reshape(-1)
     for c in range(c0, c1):
         dscr[c] = dirn[c]
@@ -267,49 +321,17 @@ def scan_reversals(block, c0, c1, prev_row, dirn, dscr, ev_at, ev_val):
     for t0 in range(c0, c1, TILE_CHANNELS):
         t1 = min(c1, t0 + TILE_CHANNELS)
         w = t1 - t0
-        n_words = (w + 7) // 8
-        flags[:] = 0
+        marks[0][:] = 0
         ds = dscr[t0:t1]
         for s in range(n):
             if s + PREFETCH_ROWS < n:
                 ahead = (s + PREFETCH_ROWS) * nc + t0
                 for q in range(0, w, 8):
                     _prefetch(flat, ahead + q)
-            row = block[s, t0:t1]
             prev = prev_row[t0:t1] if s == 0 else block[s - 1, t0:t1]
-            hit = np.uint8(0)
-            bad = np.uint8(0)
-            for j in range(w):                 # branch-free: vectorised
-                x = row[j]
-                p = prev[j]
-                d = ds[j]
-                up = x > p
-                down = x < p
-                f = (up & (d <= 0.0)) | (down & (d >= 0.0))
-                flags[j] = f
-                hit |= f
-                ds[j] = (1.0 if up else -1.0) if f else d
-                bad |= np.uint8((x - x) != 0.0)
-            if bad:
+            nev = row_events(block[s, t0:t1], prev, ds, (s << 32) + t0, marks, ev_at, ev_val, nev)
+            if nev < 0:
                 return -1
-            if not hit:
-                continue
-            n_live = 0
-            for k in range(n_words):           # the non-zero flag words
-                live[n_live] = k
-                n_live += words[k] != 0
-            at = (s << 32) + t0
-            n_hit = 0                          # their flagged channels, without branching: an
-            for i in range(n_live):            # unconditional store, the count advances on a flag
-                j0 = 8 * live[i]               # (flags past the tile's end are 0)
-                for j in range(j0, j0 + 8):
-                    hits[n_hit] = j
-                    n_hit += flags[j]
-            for h in range(min(n_hit, max(cap - nev, 0))):     # the row's events that fit
-                j = hits[h]
-                ev_at[nev + h] = at + j
-                ev_val[nev + h] = prev[j]
-            nev += n_hit
     return nev
 
 

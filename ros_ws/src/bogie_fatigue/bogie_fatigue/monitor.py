@@ -81,6 +81,11 @@ class Hotspots:
             return False
 
 
+def _is_source(data) -> bool:
+    """Whether ``data`` is a stress source (``StreamingRainflow.push_source``), not samples."""
+    return not isinstance(data, np.ndarray) and hasattr(data, "scan")
+
+
 class FatigueMonitor:
     """Damage state of a set of hotspots fed with stress blocks [Pa]."""
 
@@ -159,6 +164,9 @@ class FatigueMonitor:
         ``data_pa``: row-major samples (n_samples x n_hotspots), flat or 2-D.
         ``stamp_ns``: time of the first sample; ``distance_m``/``speed_m_s`` at the first sample.
         """
+        if _is_source(data_pa):
+            return self._accept_source(block, hotspots, data_pa, n_samples, sample_period_s, speed_m_s, distance_m,
+                                       stamp_ns)
         block, hotspots, data, verdict = self._checked(block, hotspots, data_pa, n_samples, sample_period_s,
                                                        speed_m_s, distance_m)
         stream = self.stream or StreamingRainflow(len(hotspots), model=self.model, max_residue=self.max_residue,
@@ -171,6 +179,27 @@ class FatigueMonitor:
         self._counted(verdict, hotspots, data.shape[0], sample_period_s, speed_m_s, stamp_ns)
         return verdict
 
+    def _accept_source(self, block, hotspots, source, n_samples, sample_period_s, speed_m_s, distance_m, stamp_ns):
+        """:meth:`accept` of a stress source (``StreamingRainflow.push_source``, e.g. a
+        ``bogie_stress.superposed_rainflow.SuperposedStress``): the values are checked from
+        the largest |stress| its scan saw, before anything changes, by the same rules."""
+        checked = []
+        n_hotspots = len(self.hotspots) if self.hotspots is not None else source.shape[1]
+        stream = self.stream or StreamingRainflow(n_hotspots, model=self.model, max_residue=self.max_residue,
+                                                  threads=self.threads)
+        if source.shape != (int(n_samples), stream.n_channels):     # refused (shape, hotspot set) before a scan
+            self._checked(block, hotspots, source, n_samples, sample_period_s, speed_m_s, distance_m, 0.0)
+            raise ValueError(f"block {block}: a source of shape {source.shape} for {stream.n_channels} hotspots")
+        try:
+            stream.push_source(source, lambda peak: checked.append(self._checked(
+                block, hotspots, source, n_samples, sample_period_s, speed_m_s, distance_m, peak)))
+        except ResidueOverflowError as exc:
+            self._reject("residue_overflow", f"block {checked[0][0]}: {exc}")
+        block, hotspots, _, verdict = checked[0]
+        self.stream = stream
+        self._counted(verdict, hotspots, source.shape[0], sample_period_s, speed_m_s, stamp_ns)
+        return verdict
+
     def accept_blocks(self, blocks) -> int:
         """:meth:`accept` of each block of ``blocks`` in turn (each a tuple of all its arguments:
         block, hotspots, data_pa, n_samples, sample_period_s, speed_m_s, distance_m, stamp_ns),
@@ -181,6 +210,8 @@ class FatigueMonitor:
         still per block, and rainflow counting is exact under any split of the history. A
         residue overflow refuses a block, not the batch, so then the batch is undone and
         accepted block by block (the push changed nothing: the limit is checked first)."""
+        if any(_is_source(args[2]) for args in blocks):    # counted as they are scanned: one by one
+            return sum(self._accepted(args) for args in blocks)
         saved = self._bookkeeping()
         accepted = []
         for block, hotspots, data_pa, n_samples, period_s, speed_m_s, distance_m, stamp_ns in blocks:
@@ -199,20 +230,25 @@ class FatigueMonitor:
             stream.push(accepted[0] if len(accepted) == 1 else np.concatenate(accepted))
         except ResidueOverflowError:
             self._restore(saved)
-            before = self.blocks_accepted
-            for args in blocks:
-                try:
-                    self.accept(*args)
-                except BlockRejected:
-                    pass
-            return self.blocks_accepted - before
+            return sum(self._accepted(args) for args in blocks)
         self.stream = stream
         return len(accepted)
 
-    def _checked(self, block, hotspots, data_pa, n_samples, sample_period_s, speed_m_s=0.0, distance_m=0.0):
+    def _accepted(self, args) -> bool:
+        """:meth:`accept` of one block's arguments: whether it was accepted."""
+        try:
+            self.accept(*args)
+        except BlockRejected:
+            return False
+        return True
+
+    def _checked(self, block, hotspots, data_pa, n_samples, sample_period_s, speed_m_s=0.0, distance_m=0.0,
+                 peak=None):
         """The input rules of :meth:`accept`, all but the residue's: (block id, hotspots,
         samples (n_samples, n_hotspots), stream verdict), or BlockRejected (a refused
-        sequence moves its stream's bookkeeping on, as the tracker's rules say)."""
+        sequence moves its stream's bookkeeping on, as the tracker's rules say). For a stress
+        source ``data_pa``, ``peak`` is its largest |stress| (NaN if not finite; the samples
+        returned are None): its values are formed only to say why they are refused."""
         if not isinstance(block, BlockId):
             block = BlockId("", "", int(block))
         if not isinstance(hotspots, Hotspots) and self.hotspots is not None and self.hotspots.carried_by(*hotspots):
@@ -226,21 +262,27 @@ class FatigueMonitor:
             self._reject("hotspot_set", f"block {block}: hotspot set changed ({len(hotspots)} hotspots, "
                                         f"expected the {len(self.hotspots)} of the running state); reset to accept it")
         n = int(n_samples)
-        data = np.asarray(data_pa, dtype=np.float64)
-        if n < 0 or data.size != n * len(hotspots):
-            self._reject("shape", f"block {block}: {data.size} values for n_samples={n} x {len(hotspots)} hotspots")
+        source = _is_source(data_pa)
+        data = None if source else np.asarray(data_pa, dtype=np.float64)
+        size = (data_pa.shape[0] * data_pa.shape[1] if data_pa.shape[1] == len(hotspots) else -1) if source \
+            else data.size
+        if n < 0 or size != n * len(hotspots):
+            self._reject("shape", f"block {block}: {data_pa.shape if source else data.size} values for n_samples={n} "
+                                  f"x {len(hotspots)} hotspots")
         if not (math.isfinite(sample_period_s) and sample_period_s > 0):
             self._reject("non_finite", f"block {block}: sample_period_s={sample_period_s} is not finite > 0")
         if not (math.isfinite(speed_m_s) and math.isfinite(distance_m)):
             self._reject("non_finite", f"block {block}: speed/distance not finite")
-        data = data.reshape(n, len(hotspots))
-        peak = float(np.abs(data).max()) if data.size else 0.0
+        if not source:
+            data = data.reshape(n, len(hotspots))
+            peak = float(np.abs(data).max()) if data.size else 0.0
         if not (math.isfinite(peak) and peak <= self.max_abs_stress_pa):     # one reduction for a good block
-            if not np.isfinite(data).all():
-                bad = np.argwhere(~np.isfinite(data))[0]
+            values = np.asarray(data_pa.array(), dtype=np.float64) if source else data
+            if not np.isfinite(values).all():
+                bad = np.argwhere(~np.isfinite(values))[0]
                 self._reject("non_finite", f"block {block}: NaN/Inf at sample {bad[0]}, hotspot {bad[1]}")
-            bad = np.unravel_index(int(np.abs(data).argmax()), data.shape)
-            self._reject("implausible", f"block {block}: implausible stress {data[bad]:.4g} Pa (|S| > "
+            bad = np.unravel_index(int(np.abs(values).argmax()), values.shape)
+            self._reject("implausible", f"block {block}: implausible stress {values[bad]:.4g} Pa (|S| > "
                                         f"{self.max_abs_stress_pa:.4g} Pa) at sample {bad[0]}, hotspot {bad[1]}")
         if abs(speed_m_s) > MAX_SPEED_M_S:
             self._reject("implausible", f"block {block}: implausible speed {speed_m_s:g} m/s")

@@ -164,6 +164,7 @@ class StreamingRainflow:
         # working memory of one push (not state): directions during the scan; per shard the events
         # and the closed cycles
         self._dscr = np.zeros(n_channels)
+        self._last_row = np.zeros(n_channels)      # of a stress source's block (push_source)
         self._pool = ChannelPool(threads)
         self._shards = [_Shard(c0, c1, self.record_cycles) for c0, c1 in self._pool.shards(n_channels)]
         self.n_samples = 0
@@ -188,6 +189,50 @@ class StreamingRainflow:
         self._feed(block, self.n_samples)
         self.n_samples += block.shape[0]
 
+    def push_source(self, source, check=None):
+        """Count the samples of a *stress source*, a block described rather than stored.
+
+        ``source``: an object with ``shape`` (n_samples, n_channels); ``first_row()``, its row
+        0 (float64); ``scan(first, c0, c1, prev_row, dirn, dscr, ev_at, ev_val, last_row,
+        abs_max)``, which does what ``_kernel.scan_reversals`` does on its rows ``first``..
+        (``prev_row`` before them), also writing the last row's channels c0..c1-1 to
+        ``last_row`` and the largest magnitude of those rows to ``abs_max[0]``; and
+        ``array()``, the block itself (for what needs the values: a residue near
+        ``max_residue``). ``bogie_stress.superposed_rainflow.SuperposedStress`` is one: the
+        stress of a force block is then never written to memory. The counts are those of
+        ``push(source.array())`` bit for bit.
+
+        ``check``: called with the largest |value| of the block (NaN if it holds a NaN or an
+        infinity) once the block has been read and before anything changes; whatever it
+        raises stops the push with nothing changed (the fatigue monitor's input rules).
+        """
+        n_rows, n_channels = source.shape
+        if n_channels != self.n_channels:
+            raise ValueError(f"block: expected shape (n_samples, {self.n_channels}), got {source.shape}")
+        if n_rows and self._needs_values(n_rows):
+            block = np.ascontiguousarray(source.array(), dtype=np.float64)
+            if check is not None:
+                check(float(np.abs(block).max()))
+            return self.push(block)
+        if n_rows == 0:
+            if check is not None:
+                check(0.0)
+            return
+        start = self.n_samples == 0
+        prev = np.ascontiguousarray(source.first_row(), dtype=np.float64) if start else self._top_v
+        if check is not None and not np.isfinite(prev).all():
+            check(float("nan"))
+        abs_max = self._scan(source, prev, int(start))
+        if check is not None:
+            check(max(abs_max, float(np.abs(prev).max())) if start else abs_max)
+        self._count_scanned(prev, n_rows - start, self._last_row, 1 if start else self.n_samples, start)
+        self.n_samples += n_rows
+
+    def _needs_values(self, n_rows):
+        """Whether a push of ``n_rows`` rows needs the values themselves: a residue could reach
+        ``max_residue`` (``_check_residue_limit`` tries those channels sample by sample)."""
+        return self._plen.max() + 1 + n_rows > self.max_residue
+
     @property
     def threads(self):
         """The number of threads a push may use (the shards are at most this many)."""
@@ -199,9 +244,7 @@ class StreamingRainflow:
         Two kernel passes per shard of channels, the shards at once on the pool's threads:
         ``scan_reversals`` reads the block once (events, finiteness) without changing the
         state, then, once every shard's scan has passed, ``serve_events`` serves the events (and
-        adds the closed cycles' damage).
-        A residue that needs more room stops its shard; the pool is grown (between the
-        threads' runs: it is repacked) and the shard goes on.
+        adds the closed cycles' damage; :meth:`_count_scanned`).
         """
         start = first_index == 0
         prev = block[0] if start else self._top_v
@@ -214,6 +257,13 @@ class StreamingRainflow:
         if start:
             block, first_index = block[1:], 1
         self._scan(block, prev, int(start))
+        self._count_scanned(prev, block.shape[0], block[-1] if block.shape[0] else None, first_index, start)
+
+    def _count_scanned(self, prev, n_rows, last_row, first_index, start):
+        """Second pass of a push whose scan has passed: ``n_rows`` rows from global index
+        ``first_index`` (1 at the start of the history: ``prev`` is then row 0), ``last_row``
+        their last. A residue that needs more room stops its shard; the pool is grown (between
+        the threads' runs: it is repacked) and the shard goes on."""
         if start:      # every channel starts at its first sample (the starting point S)
             self._top_v[:] = prev
             self._top_i[:] = 0
@@ -221,19 +271,20 @@ class StreamingRainflow:
             self._v[:] = prev
             self._Y[:] = -1.0
             self._start_i[:] = 0
-        if block.shape[0] == 0:
+        if n_rows == 0:
             return
         for shard in self._shards:
             shard.q = 0
         pending = self._shards
         while pending:
-            self._pool.run(lambda shard: self._count(shard, block, first_index), pending, block.size)
+            self._pool.run(lambda shard: self._count(shard, last_row, n_rows, first_index), pending,
+                           n_rows * self.n_channels)
             pending = [shard for shard in pending if shard.q < shard.done]
             if pending:       # each stopped at a turning point its channel's pool has no room for
                 channels = np.array([int(shard.ev_at[shard.q] & _kernel.CHANNEL_BITS) for shard in pending])
                 self._grow(channels, self._plen[channels] + 1)
 
-    def _count(self, shard, block, first_index):
+    def _count(self, shard, last_row, n_rows, first_index):
         """``serve_events`` of one shard until done or a channel's pool is full (``shard.q``).
 
         Closed cycles kept for their damage alone (a model, no records, no subclass's use)
@@ -246,7 +297,7 @@ class StreamingRainflow:
         shard.done = shard.nev + shard.c1 - shard.c0
         q = shard.q
         while True:
-            q = _kernel.serve_events(block[-1], block.shape[0] - 1, first_index, shard.c0, shard.c1, q, shard.nev,
+            q = _kernel.serve_events(last_row, n_rows - 1, first_index, shard.c0, shard.c1, q, shard.nev,
                                      shard.ev_at, shard.ev_val, self._dscr, self._pool_v, self._pool_i, self._offset,
                                      self._cap, self._plen, self._top_v, self._top_i, self._dirn, self._v, self._Y,
                                      self._start_i, self._counted, self._maxrng, self._half_at_start, keep,
@@ -276,27 +327,38 @@ class StreamingRainflow:
                 self._records[c].append(rows[ch == c])
 
     def _scan(self, block, prev, first_row):
-        """Run ``scan_reversals`` on every shard (growing its event buffers as needed).
+        """Run ``scan_reversals`` on every shard (growing its event buffers as needed), or, for
+        a stress source (see :meth:`push_source`), its ``scan`` from its row ``first_row``;
+        returns the largest magnitude a source's scan saw (0.0 for an array).
 
-        Raises ValueError, with nothing changed, when the block or ``prev`` holds a NaN or
-        Inf; ``first_row`` is the row of the caller's block that ``block`` starts at.
+        An array block or ``prev`` holding a NaN or Inf raises ValueError, with nothing
+        changed (a source reports it as a NaN magnitude); ``first_row`` is the row of the
+        caller's block that ``block`` starts at.
         """
         if first_row and not np.isfinite(prev).all():     # else prev is the pending points: finite
             raise ValueError(f"block: NaN or Inf at sample 0, channel {int(np.flatnonzero(~np.isfinite(prev))[0])}")
+        source = not isinstance(block, np.ndarray)
 
         def scan(shard):
             while True:
-                shard.nev = _kernel.scan_reversals(block, shard.c0, shard.c1, prev, self._dirn, self._dscr,
-                                                   shard.ev_at, shard.ev_val)
+                if source:
+                    shard.nev = block.scan(first_row, shard.c0, shard.c1, prev, self._dirn, self._dscr, shard.ev_at,
+                                           shard.ev_val, self._last_row, shard.abs_max)
+                else:
+                    shard.nev = _kernel.scan_reversals(block, shard.c0, shard.c1, prev, self._dirn, self._dscr,
+                                                       shard.ev_at, shard.ev_val)
                 if shard.nev <= shard.ev_at.size:
                     return
                 shard.ev_at = np.zeros(max(shard.nev, 2 * shard.ev_at.size), dtype=np.int64)
                 shard.ev_val = np.zeros(shard.ev_at.size)
 
-        self._pool.run(scan, self._shards, block.size)
+        self._pool.run(scan, self._shards, (block.shape[0] - first_row if source else block.shape[0]) * self.n_channels)
+        if source:
+            return float(np.max([np.nan if shard.nev < 0 else shard.abs_max[0] for shard in self._shards]))
         if any(shard.nev < 0 for shard in self._shards):
             s, c = np.argwhere(~np.isfinite(block))[0]
             raise ValueError(f"block: NaN or Inf at sample {first_row + s}, channel {c}")
+        return 0.0
 
     def _grow(self, channels, need):
         """Give ``channels`` room for ``need`` points (at least doubling; repacks the pool)."""
@@ -471,6 +533,7 @@ class _Shard:
         self.ev_at = np.zeros(4 * (c1 - c0), dtype=np.int64)
         self.ev_val = np.zeros(self.ev_at.size)
         self.nev = self.q = self.done = 0
+        self.abs_max = np.zeros(1)      # a stress source's largest magnitude (push_source)
         self.allocate_closures(int(np.clip(16 * (c1 - c0), 4096, 1 << 15)))
 
     def allocate_closures(self, size):

@@ -114,6 +114,10 @@ class SegmentRainflow(StreamingRainflow):
         super().push(block)
         self._lead_end = lead
 
+    def _needs_values(self, n_rows):
+        """With ``record_cycles`` the leading plateau is tracked from the values."""
+        return self.record_cycles or super()._needs_values(n_rows)
+
     def _lead_end_after(self, block):
         """Index of the last sample of each channel's leading plateau after ``block``."""
         lead = self._lead_end.copy()

@@ -14,7 +14,8 @@ import numpy as np
 from bogie_common.stream_integrity import BlockId, SequenceTracker, Verdict
 
 from .force_blocks import MAX_ABS_FORCE_N, ForceBlockError, block_forces
-from .superposition import THESIS_MEASURE
+from .superposed_rainflow import SuperposedStress
+from .superposition import TENSOR_MEASURES, THESIS_MEASURE
 
 
 class ForceBlockRejected(ForceBlockError):
@@ -29,7 +30,7 @@ class ForceStage:
     """Checks and superposes force blocks on ``table`` (see the module docstring)."""
 
     def __init__(self, table, measure: str, max_abs_force_n: float = MAX_ABS_FORCE_N,
-                 tracker: SequenceTracker | None = None, threads: int | None = None):
+                 tracker: SequenceTracker | None = None, threads: int | None = None, deferred: bool = False):
         if not max_abs_force_n > 0:
             raise ValueError(f"max_abs_force_n: must be > 0, got {max_abs_force_n}")
         self.table = table
@@ -37,6 +38,8 @@ class ForceStage:
         self.max_abs_force_n = float(max_abs_force_n)
         self.tracker = tracker or SequenceTracker()
         self.threads = threads  # of the superposition (None or 0: every core)
+        # a lone block's stress of a tensor measure as a SuperposedStress (superpose_blocks)
+        self.deferred = bool(deferred) and measure in TENSOR_MEASURES
         self.blocks_accepted = 0
         self.blocks_rejected = 0
         self.last_rejection = ""
@@ -70,7 +73,14 @@ class ForceStage:
         for the tensor measures one kernel call over all of them (the kernel computes each
         sample alone, so the bits are those of one call per block); the thesis measure is a
         BLAS product, whose bits depend on the number of rows, so it stays one product per
-        block, as the live stress node computes it."""
+        block, as the live stress node computes it.
+
+        ``deferred`` and a single block (a batch of one: a whole-frame block is one alone, see
+        ``bogie_bringup.life_cli.BATCH_VALUES``): the stress as a
+        :class:`~bogie_stress.superposed_rainflow.SuperposedStress`, for the fatigue monitor
+        to count as it is superposed, never formed (the same bits)."""
+        if self.deferred and len(forces) == 1:
+            return SuperposedStress(self.table, forces[0], self.measure, self.threads)
         if self.measure == THESIS_MEASURE:
             return np.concatenate([self.table.superpose(f, self.measure, self.threads) for f in forces])
         return self.table.superpose(forces[0] if len(forces) == 1 else np.concatenate(forces), self.measure,

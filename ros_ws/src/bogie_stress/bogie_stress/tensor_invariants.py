@@ -144,54 +144,121 @@ TILE_POINTS = 128
 @numba.njit(cache=True, nogil=True, error_model="numpy")
 def _superposed_measure(unit, forces, code, out, j0, j1):
     """out[i, j] = measure ``code`` of sum_k forces[i, k] unit[k, :, j] for the points
-    ``j0 <= j < j1`` (see superposed_measure; ``unit`` component-major (n_channels, 6, n_points)).
+    ``j0 <= j < j1`` (see superposed_measure; ``unit`` component-major (n_channels, 6, n_points)),
+    tile by tile of TILE_POINTS points, sample by sample (:func:`tile_measure`)."""
+    tile = tile_scratch(unit.shape[0])
+    for t0 in range(j0, j1, TILE_POINTS):
+        w = min(j1, t0 + TILE_POINTS) - t0
+        n_active = start_tile(unit, t0, w, tile)
+        for i in range(out.shape[0]):
+            tile_measure(tile, n_active, forces[i], w, code, out[i, t0:t0 + w])
 
-    Per sample and tile of TILE_POINTS points: the tile's 6 components are summed over the
-    channels (each sum from 0.0, channel by channel, as a plain loop would), then reduced
-    to the measure; both loops run along the points, contiguous and branch-free, so the
-    compiler vectorises them (Smith's form needs arccos and cos, which it does not). The fast
-    form gives NaN where it is doubtful (the determinant sign undecided; Smith's largest
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def tile_scratch(n_channels):
+    """Working memory of :func:`start_tile` / :func:`tile_measure`: the 6 component sums of a
+    tile, its unit tensors of the non-zero components (row a * n_channels + k: component
+    ``comps[a]`` of channel k) and those components."""
+    return (np.zeros((6, TILE_POINTS)), np.empty((6 * n_channels, TILE_POINTS)), np.empty(6, dtype=np.int64))
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def start_tile(unit, t0, w, tile):
+    """Before :func:`tile_measure` on the points ``t0 .. t0 + w - 1``: the components that are
+    non-zero under some channel there (plane stress: szz, tyz, tzx are zero at every shell
+    point) and their unit tensors copied to ``tile`` (:func:`tile_scratch`), the others'
+    sums set to 0.0; returns how many are non-zero."""
+    acc, ut, comps = tile
+    n_channels = unit.shape[0]
+    n_active = 0
+    for c in range(6):
+        if np.any(unit[:, c, t0:t0 + w] != 0.0):
+            for k in range(n_channels):
+                ut[n_active * n_channels + k, :w] = unit[k, c, t0:t0 + w]
+            comps[n_active] = c
+            n_active += 1
+        else:
+            acc[c, :w] = 0.0
+    return n_active
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def tile_measure(tile, n_active, forces, w, code, row):
+    """row[jj] = measure ``code`` of sum_k forces[k] unit[k, :, t0 + jj], jj < w: one sample
+    (``forces`` its channels) of the tile ``start_tile`` prepared.
+
+    The tile's non-zero components are summed over the channels (each sum from 0.0, channel
+    by channel, as a plain loop would, two channels per pass over the sum; a zero component
+    is a sum of zeros, +0.0 whatever the forces, so it is not summed), then reduced to the
+    measure; both loops run along the points, contiguous and branch-free, so the compiler
+    vectorises them (Smith's form needs arccos and cos, which it does not). For plane stress
+    the zeros enter signed von Mises as constants (the same values, fewer operations). The
+    fast form gives NaN where it is doubtful (the determinant sign undecided; Smith's largest
     root near a double root) and those few tensors are then recomputed by the
     principal-stress route (Smith, LAPACK near a double root), as are tensors whose size is
     out of the fast forms' range (see ``_RANGE_LO``; zero tensors too), on the tensor scaled
     to unit size (``_scaled_measure``). NaN is a safe mark: a tensor with a NaN component (the
-    table's callers check forces finite) comes out NaN from that route too.
+    table's callers check forces finite) comes out NaN from that route too. The whole-frame
+    kernel (``bogie_stress.superposed_rainflow``) and :func:`_superposed_measure` both call
+    this, so their stresses are the same bits.
     """
-    n_samples = out.shape[0]
-    n_channels = forces.shape[1]
-    acc = np.empty((6, TILE_POINTS))
-    for t0 in range(j0, j1, TILE_POINTS):
-        w = min(j1, t0 + TILE_POINTS) - t0
-        sx, sy, sz = acc[0, :w], acc[1, :w], acc[2, :w]
-        txy, tyz, tzx = acc[3, :w], acc[4, :w], acc[5, :w]
-        for i in range(n_samples):
-            acc[:, :w] = 0.0
-            for k in range(n_channels):
-                f = forces[i, k]
-                for c in range(6):
-                    a = acc[c, :w]
-                    u = unit[k, c, t0:t0 + w]
-                    for jj in range(w):
-                        a[jj] += f * u[jj]
-            row = out[i, t0:t0 + w]
-            if code == VON_MISES:    # one loop per measure: no test of ``code`` per tensor
-                for jj in range(w):
-                    vm = _von_mises(sx[jj], sy[jj], sz[jj], txy[jj], tyz[jj], tzx[jj])
-                    row[jj] = np.nan if (vm < _RANGE_LO) | (vm > _RANGE_HI) else vm
-            elif code == SIGNED_VON_MISES:
-                for jj in range(w):
-                    vm = _von_mises(sx[jj], sy[jj], sz[jj], txy[jj], tyz[jj], tzx[jj])
-                    sign = _sign_by_inertia(sx[jj], sy[jj], sz[jj], txy[jj], tyz[jj], tzx[jj])
-                    signed = -vm if (sign < 0.0) & (vm != 0.0) else vm
-                    row[jj] = np.nan if sign == 0.0 else signed
-            else:
-                for jj in range(w):
-                    q, p, phi = _smith_angle(sx[jj], sy[jj], sz[jj], txy[jj], tyz[jj], tzx[jj])
-                    doubtful = _near_double(phi) | (p < _RANGE_LO) | (p > _RANGE_HI)
-                    row[jj] = np.nan if doubtful else q + 2.0 * p * np.cos(phi)
+    acc, ut, comps = tile
+    n_channels = forces.size
+    for a in range(n_active):   # two channels per pass over the sum: half its loads and stores
+        s = acc[comps[a], :w]
+        u = ut[a * n_channels, :w]
+        f = forces[0]
+        if n_channels == 1:
             for jj in range(w):
-                if np.isnan(row[jj]):
-                    row[jj] = _scaled_measure(code, sx[jj], sy[jj], sz[jj], txy[jj], tyz[jj], tzx[jj])
+                s[jj] = 0.0 + f * u[jj]
+            continue
+        v = ut[a * n_channels + 1, :w]
+        g = forces[1]
+        for jj in range(w):
+            s[jj] = (0.0 + f * u[jj]) + g * v[jj]
+        for k in range(2, n_channels - 1, 2):
+            u, v = ut[a * n_channels + k, :w], ut[a * n_channels + k + 1, :w]
+            f, g = forces[k], forces[k + 1]
+            for jj in range(w):
+                s[jj] = (s[jj] + f * u[jj]) + g * v[jj]
+        if n_channels % 2:
+            u = ut[a * n_channels + n_channels - 1, :w]
+            f = forces[n_channels - 1]
+            for jj in range(w):
+                s[jj] += f * u[jj]
+    sx, sy, sz = acc[0, :w], acc[1, :w], acc[2, :w]
+    txy, tyz, tzx = acc[3, :w], acc[4, :w], acc[5, :w]
+    plane = n_active == 3 and comps[0] == 0 and comps[1] == 1 and comps[2] == 3
+    if code == VON_MISES:    # one loop per measure: no test of ``code`` per tensor
+        for jj in range(w):
+            vm = _von_mises(sx[jj], sy[jj], sz[jj], txy[jj], tyz[jj], tzx[jj])
+            row[jj] = np.nan if (vm < _RANGE_LO) | (vm > _RANGE_HI) else vm
+    elif code == SIGNED_VON_MISES and plane:
+        for jj in range(w):
+            row[jj] = _fast_signed_von_mises(sx[jj], sy[jj], 0.0, txy[jj], 0.0, 0.0)
+    elif code == SIGNED_VON_MISES:
+        for jj in range(w):
+            row[jj] = _fast_signed_von_mises(sx[jj], sy[jj], sz[jj], txy[jj], tyz[jj], tzx[jj])
+    else:
+        for jj in range(w):
+            q, p, phi = _smith_angle(sx[jj], sy[jj], sz[jj], txy[jj], tyz[jj], tzx[jj])
+            doubtful = _near_double(phi) | (p < _RANGE_LO) | (p > _RANGE_HI)
+            row[jj] = np.nan if doubtful else q + 2.0 * p * np.cos(phi)
+    doubtful = False
+    for jj in range(w):
+        doubtful |= np.isnan(row[jj])
+    for jj in range(w if doubtful else 0):
+        if np.isnan(row[jj]):
+            row[jj] = _scaled_measure(code, sx[jj], sy[jj], sz[jj], txy[jj], tyz[jj], tzx[jj])
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _fast_signed_von_mises(sx, sy, sz, txy, tyz, tzx):
+    """Signed von Mises by the sign of inertia; NaN where the sign is doubtful."""
+    vm = _von_mises(sx, sy, sz, txy, tyz, tzx)
+    sign = _sign_by_inertia(sx, sy, sz, txy, tyz, tzx)
+    signed = -vm if (sign < 0.0) & (vm != 0.0) else vm
+    return np.nan if sign == 0.0 else signed
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")

@@ -1,0 +1,144 @@
+"""Benchmark: the whole frame (``--all-points``) counted with and without forming its stress.
+
+Workload (issue 14, item 4): every point of the default unit-stress table (the built-in
+frame: 72,448 stress points), signed von Mises, the fatigue monitor of ``bogie life`` with
+a Basquin curve under which every cycle does damage (``bogie_stress.pytest_plugin``'s
+DAMAGING_SN, so equal damages are not equal zeros), blocks of 100 samples of six
+suspension forces at 1 kHz, one thread. Two force sets:
+
+* ``track``: the project's vehicle-track model (bogie_dynamics, FRA class 4 random track at
+  80 km/h, left rail seed 1, right rail seed 2; leading bogie's primary and secondary spring
+  forces), every 10th sample of its native 10 kHz: smooth suspension loads, about 9 % of
+  the point-samples are turning points;
+* ``fleet``: ``bogie_bringup.fleet.synthetic.forces`` (waves and a random walk, the fleet
+  benchmark's bags): about 22 % turning points, a stress test of the counting loop.
+
+Two paths through ``FatigueMonitor.accept``, side by side in one run, in turns:
+
+* formed (before): ``UnitStressTable.superpose`` forms each block's stress (n_samples x
+  n_points), the monitor checks it and ``StreamingRainflow.push`` scans and counts it;
+* fused (``bogie life`` / ``bogie fleet`` now): a ``SuperposedStress`` goes to
+  ``StreamingRainflow.push_source``, whose scan superposes and finds the turning points in
+  one pass per tile of points (``bogie_stress.superposed_rainflow``): the stress is never
+  written to memory.
+
+Printed: point-samples/s per core (wall clock of one thread; CPU time beside it, as the
+machine may be shared), the fused / formed ratio, the target (>= 1e8 point-samples/s per
+core) met or NOT met, whether the two paths' damage, cycles and max range are bit-identical,
+how far the damage moves if the stress were rounded to float32 (a measured reason not to),
+and the memory: the counter's state and scratch, the formed block, the process's peak RSS.
+Force generation is not timed. Each path is timed ``--repeat`` times; the best is kept
+(per-core speed on a shared VM swings by up to 1.4x between runs).
+
+    python bench/bench_whole_frame.py              # 5 s of each force set, 3 repeats (a few minutes)
+    python bench/bench_whole_frame.py --quick      # 1 s of the track forces, 1 repeat
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import resource
+import time
+
+import numpy as np
+
+from bogie_bringup.fleet import synthetic
+from bogie_bringup.life_cli import stress_source
+from bogie_bringup.run_cli import default_config
+from bogie_fatigue.model_config import build_monitor
+from bogie_stress import UnitStressTable
+from bogie_stress.pytest_plugin import DAMAGING_SN
+from bogie_stress.superposed_rainflow import SuperposedStress
+
+DT_S = 1e-3
+BLOCK = 100
+MEASURE = "signed_von_mises"
+TARGET = 1e8
+
+
+def load() -> str:
+    return "load average " + " ".join(f"{v:.2f}" for v in os.getloadavg())
+
+
+def track_forces(n_samples: int) -> np.ndarray:
+    """Leading-bogie spring forces [N] at 1 kHz: every 10th sample of bogie_dynamics' 10 kHz on
+    FRA class 4 track at 80 km/h (left rail seed 1, right rail seed 2)."""
+    import bogie_dynamics as bd
+
+    sides = []
+    for seed in (1, 2):
+        run = bd.simulate(None, duration=n_samples * DT_S + 1e-9, speed=80 / 3.6,
+                          irregularities=[{"type": "random", "spectrum": "fra4", "seed": seed}])
+        p, q = np.asarray(run.primary_force)[::10], np.asarray(run.secondary_force)[::10]
+        sides.append(np.column_stack([p[:n_samples, 0], p[:n_samples, 1], q[:n_samples, 0]]))
+    return np.hstack(sides)
+
+
+def count(table, forces, fused: bool, dtype=np.float64):
+    """(wall s, CPU s, monitor) of every block of ``forces`` through the monitor on one thread."""
+    monitor = build_monitor({"material.sut_pa": 490e6, "material.sy_pa": 260e6,
+                             **{f"sn.{k}": v for k, v in DAMAGING_SN.items()}, "threads": 1})
+    hotspots = (table.element_ids, table.point_labels, table.labels())
+    wall = cpu = 0.0
+    for k, r0 in enumerate(range(0, forces.shape[0], BLOCK)):
+        part = forces[r0:r0 + BLOCK]
+        t0, c0 = time.perf_counter(), time.process_time()
+        if fused:
+            stress = SuperposedStress(table, part, MEASURE, threads=1)
+        else:
+            stress = table.superpose(part, MEASURE, threads=1).astype(dtype)
+        monitor.accept(k, hotspots, stress, part.shape[0], DT_S, 22.2, 22.2 * r0 * DT_S)
+        wall += time.perf_counter() - t0
+        cpu += time.process_time() - c0
+    return wall, cpu, monitor
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--quick", action="store_true", help="1 s of the track forces, 1 repeat")
+    parser.add_argument("--seconds", type=float, help="forces per set [s] (default 5; --quick 1)")
+    parser.add_argument("--repeat", type=int, help="timings per path, the best kept (default 3; --quick 1)")
+    parser.add_argument("--forces", choices=("track", "fleet", "both"), help="force sets (default both; --quick track)")
+    args = parser.parse_args()
+    seconds = args.seconds or (1.0 if args.quick else 5.0)
+    repeat = args.repeat or (1 if args.quick else 3)
+    sets = {"both": ("track", "fleet"), "track": ("track",), "fleet": ("fleet",)}[args.forces or
+                                                                                  ("track" if args.quick else "both")]
+    path, _points, _measure = stress_source(default_config(), all_points=True)
+    table = UnitStressTable.load(path)
+    n = int(round(seconds / DT_S))
+    print(f"bench_whole_frame: {table.n_points} points of {path}, {MEASURE}, {seconds:g} s at {1 / DT_S:g} Hz "
+          f"in blocks of {BLOCK}, 1 thread, best of {repeat}; {os.cpu_count()} cores; {load()}", flush=True)
+    for name in sets:
+        forces = track_forces(n) if name == "track" else synthetic.forces(n, DT_S, seed=0)
+        best = {}
+        for _ in range(repeat):
+            for fused in (False, True):      # in turns: a change of load hits both
+                wall, cpu, monitor = count(table, forces, fused)
+                if fused not in best or wall < best[fused][0]:
+                    best[fused] = (wall, cpu, monitor)
+        rate = {fused: table.n_points * n / best[fused][0] for fused in best}
+        cpu_rate = {fused: table.n_points * n / best[fused][1] for fused in best}
+        formed, fused = best[False][2].stream, best[True][2].stream
+        events = formed.cycles_counted.sum()
+        same = all(np.array_equal(getattr(formed, k), getattr(fused, k))
+                   for k in ("damage", "damage_with_residue", "cycles_counted", "max_range"))
+        print(f"\n{name} forces: {events / table.n_points:.0f} closed cycles per point; {load()}")
+        for key, label in ((False, "formed (superpose, then push)"), (True, "fused (push_source)        ")):
+            print(f"  {label} {rate[key]:.3g} point-samples/s per core (CPU time {cpu_rate[key]:.3g})")
+        print(f"  fused / formed {rate[True] / rate[False]:.2f}x (CPU time {cpu_rate[True] / cpu_rate[False]:.2f}x)   "
+              f"fused {'met' if rate[True] >= TARGET else 'NOT met'} (target >= {TARGET:g} point-samples/s per core)")
+        print(f"  damage, damage with residue, cycles, max range of the two paths: "
+              f"{'bit-identical' if same else 'DIFFER'}")
+        _w, _c, rounded = count(table, forces[:min(n, 1000)], fused=False, dtype=np.float32)
+        _w, _c, exact = count(table, forces[:min(n, 1000)], fused=False)
+        a, b = exact.stream.damage_with_residue, rounded.stream.damage_with_residue
+        print(f"  stress rounded to float32 (not used): damage moves by up to {np.max(np.abs(b - a) / a):.1e} "
+              f"relative over the first {min(n, 1000) * DT_S:g} s")
+        print(f"  memory: counter state {fused.memory_bytes() / 1e6:.0f} MB, scratch {fused.scratch_bytes() / 1e6:.0f} MB;"
+              f" a formed block {BLOCK * table.n_points * 8 / 1e6:.0f} MB (float64), not made by the fused path; "
+              f"peak RSS {resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:.0f} MB", flush=True)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,131 @@
+"""The whole frame's fused path (superposed_rainflow): the stress of a force block counted
+without being formed gives the counts of forming it and pushing it, bit for bit, for any
+block split and thread count; checked also against the PyPI ``rainflow`` package."""
+import numpy as np
+import pytest
+import rainflow as pypi_rainflow
+
+from bogie_fatigue.model_config import build_model, build_monitor
+from bogie_fatigue.monitor import BlockRejected
+from bogie_fatigue.rainflow import StreamingRainflow
+from bogie_stress import UnitStressTable
+from bogie_stress.superposed_rainflow import SuperposedStress
+
+RESULTS = ("damage", "damage_with_residue", "cycles_counted", "max_range")
+
+
+def sn_values(damaging_sn):
+    return {f"sn.{k}": v for k, v in damaging_sn.items()}
+
+
+def forces(n, seed, scale=1.0):
+    """Six suspension forces [N]: preload, waves and a random walk (plateaus where rounded)."""
+    rng = np.random.default_rng(seed)
+    t = np.arange(n)[:, None] * 1e-3
+    f = 60e3 + 6e3 * np.sin(2 * np.pi * 1.3 * t + rng.uniform(0, 6, 6)) + np.cumsum(rng.normal(0, 80, (n, 6)), 0)
+    return scale * np.round(f, -1 if seed % 2 else 2)     # coarse rounding: equal samples, plateaus
+
+
+def table_of(tensors, element_type):
+    n = tensors.shape[1]
+    return UnitStressTable([f"f{k}" for k in range(tensors.shape[0])], np.arange(n), ["centroid"] * n,
+                           [element_type] * n, ["element"] * n, np.zeros((n, 3)), tensors,
+                           np.full(tensors.shape[0], 1e4), {})
+
+
+@pytest.fixture(scope="module")
+def frame_points():
+    """Plane-stress shell points (sxx, syy, txy; szz = tyz = tzx = 0, as every point of the
+    built-in frame), 300 of them: more than two tiles of the kernel."""
+    tensors = np.random.default_rng(3).normal(0, 2e6, (6, 300, 6))
+    tensors[:, :, [2, 4, 5]] = 0.0
+    return table_of(tensors, "CQUAD4")
+
+
+@pytest.fixture(scope="module")
+def solid_table():
+    """General 3-D tensors (every component non-zero at some points, only some at others), so
+    the kernel's general path and its tile-wise skipping of zero components run."""
+    tensors = np.random.default_rng(7).normal(0, 2e6, (6, 300, 6))
+    tensors[:, :128, 2] = 0.0          # a tile without szz
+    tensors[:, 128:200, 3:] = 0.0      # and one without shears in part
+    tensors[:, 250:, :] = tensors[:1, 250:, :]     # one unit case's tensors: states of double roots
+    return table_of(tensors, "CHEXA")
+
+
+def counted(table, f, measure, cuts, model, threads, fused):
+    counter = StreamingRainflow(table.n_points, model=model, threads=threads)
+    for r0, r1 in zip(cuts[:-1], cuts[1:]):
+        if fused:
+            counter.push_source(SuperposedStress(table, f[r0:r1], measure, threads))
+        else:
+            counter.push(table.superpose(f[r0:r1], measure, threads))
+    return counter
+
+
+def assert_same(a, b):
+    for name in RESULTS:
+        np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name)
+    for c in range(a.n_channels):
+        np.testing.assert_array_equal(a.residue(c), b.residue(c))
+
+
+@pytest.mark.parametrize("measure", ["signed_von_mises", "von_mises", "max_principal"])
+@pytest.mark.parametrize("which", ["frame", "solid"])
+def test_fused_counts_equal_formed_counts_for_any_split_and_threads(measure, which, frame_points, solid_table,
+                                                                    damaging_sn):
+    table = frame_points if which == "frame" else solid_table
+    model = build_model(sn_values(damaging_sn))
+    f = forces(700, seed=len(measure) + len(which), scale=1.0 if which == "frame" else 10.0)
+    reference = counted(table, f, measure, [0, 700], model, 1, fused=False)
+    assert reference.damage.min() > 0 and reference.cycles_counted.min() > 10
+    rng = np.random.default_rng(len(measure))
+    for threads in (1, 2):
+        for split in range(3):
+            inner = sorted(rng.choice(np.arange(1, 700), size=rng.integers(1, 12), replace=False).tolist())
+            cuts = [0, 1, *inner, 700] if split == 0 else [0, *inner, inner[-1], 700]   # 1-row and empty blocks
+            assert_same(counted(table, f, measure, cuts, model, threads, fused=True), reference)
+
+
+def test_fused_damage_equals_the_pypi_rainflow_package(frame_points, damaging_sn):
+    """The formed history of some points counted by ``rainflow.extract_cycles`` (ASTM, residue as
+    half cycles) and Miner-summed with the same model: the fused counter's damage to 1e-12."""
+    model = build_model(sn_values(damaging_sn))
+    f = forces(2000, seed=3)
+    fused = counted(frame_points, f, "signed_von_mises", [0, 333, 1000, 1001, 2000], model, 1, fused=True)
+    history = frame_points.superpose(f, "signed_von_mises")
+    for c in range(0, frame_points.n_points, 50):
+        cycles = np.array([row[:3] for row in pypi_rainflow.extract_cycles(history[:, c])])
+        theirs = model.cycle_damage(cycles[:, 0], cycles[:, 1], cycles[:, 2]).sum()
+        assert fused.damage_with_residue[c] == pytest.approx(theirs, rel=1e-12)
+        assert fused.max_range[c] == cycles[:, 0].max()
+
+
+def test_monitor_refuses_an_implausible_deferred_block_as_the_formed_one(frame_points, damaging_sn):
+    """The fatigue monitor's input rules on a SuperposedStress: the same reason and message as
+    for the formed block, and nothing changed."""
+    f = forces(200, seed=5)
+    hotspots = (frame_points.element_ids, frame_points.point_labels, frame_points.labels())
+    results = []
+    for deferred in (False, True):
+        monitor = build_monitor(sn_values(damaging_sn))
+
+        def block(rows):
+            return (SuperposedStress(frame_points, f[rows], "signed_von_mises") if deferred
+                    else frame_points.superpose(f[rows], "signed_von_mises"))
+
+        monitor.accept(0, hotspots, block(slice(0, 100)), 100, 1e-3)
+        before = monitor.snapshot()
+        monitor.max_abs_stress_pa = float(np.abs(frame_points.superpose(f[100:], "signed_von_mises")).max()) / 2
+        with pytest.raises(BlockRejected) as refused:
+            monitor.accept(1, hotspots, block(slice(100, 200)), 100, 1e-3)
+        with pytest.raises(BlockRejected) as repeated:
+            monitor.accept(0, hotspots, block(slice(100, 200)), 100, 1e-3)
+        for name, value in monitor.snapshot().items():
+            np.testing.assert_array_equal(value, before[name])
+        monitor.max_abs_stress_pa = np.inf
+        monitor.accept(1, hotspots, block(slice(100, 200)), 100, 1e-3)
+        results.append((refused.value.reason, str(refused.value), repeated.value.reason, monitor.snapshot()))
+    assert results[0][:3] == results[1][:3] and results[0][0] == "implausible"
+    for name, value in results[0][3].items():
+        np.testing.assert_array_equal(value, results[1][3][name])
