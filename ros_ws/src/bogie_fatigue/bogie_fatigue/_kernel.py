@@ -295,11 +295,9 @@ def scan_reversals(block, c0, c1, prev_row, dirn, dscr, ev_at, ev_val):
     rows s and s-1 (``prev_row`` before row 0) and the channel's direction alone,
     independently of the residue.  An *event* is a reversal (the previous sample becomes a
     turning point) or, in state SINGLE, the first sample that differs from the start value.
-    Per row of a tile of TILE_CHANNELS channels, a branch-free loop (vectorised by the
-    compiler) sets a flag per channel and updates its direction; the flagged channels are
-    then listed from the non-zero flag words, also without branching (events are rare and
-    unpredictable: a branch per channel would cost more than the loop), and stored.  Rows
-    are prefetched PREFETCH_ROWS ahead.
+    Row by row of a tile of TILE_CHANNELS channels, :func:`row_events` flags and lists them
+    (also the scan of ``bogie_stress.superposed_rainflow``, which makes each row as it goes).
+    Rows are prefetched PREFETCH_ROWS ahead.
 
     Events are listed tile by tile, row by row (so in time order per channel) as ``ev_at``
     = ``row << 32 | channel`` of the sample after the new turning point (unpacked by
