@@ -46,6 +46,7 @@ from bogie_bringup.fleet import synthetic
 from bogie_bringup.life_cli import stress_source
 from bogie_bringup.run_cli import default_config
 from bogie_fatigue.model_config import build_monitor
+from bogie_fatigue.monitor import Hotspots
 from bogie_stress import UnitStressTable
 from bogie_stress.pytest_plugin import DAMAGING_SN
 from bogie_stress.superposed_rainflow import SuperposedStress
@@ -78,7 +79,7 @@ def count(table, forces, fused: bool, dtype=np.float64):
     """(wall s, CPU s, monitor) of every block of ``forces`` through the monitor on one thread."""
     monitor = build_monitor({"material.sut_pa": 490e6, "material.sy_pa": 260e6,
                              **{f"sn.{k}": v for k, v in DAMAGING_SN.items()}, "threads": 1})
-    hotspots = (table.element_ids, table.point_labels, table.labels())
+    hotspots = Hotspots.of(table.element_ids, table.point_labels, table.labels())
     wall = cpu = 0.0
     for k, r0 in enumerate(range(0, forces.shape[0], BLOCK)):
         part = forces[r0:r0 + BLOCK]
@@ -86,7 +87,8 @@ def count(table, forces, fused: bool, dtype=np.float64):
         if fused:
             stress = SuperposedStress(table, part, MEASURE, threads=1)
         else:
-            stress = table.superpose(part, MEASURE, threads=1).astype(dtype)
+            stress = table.superpose(part, MEASURE, threads=1)
+            stress = stress if dtype == np.float64 else stress.astype(dtype)
         monitor.accept(k, hotspots, stress, part.shape[0], DT_S, 22.2, 22.2 * r0 * DT_S)
         wall += time.perf_counter() - t0
         cpu += time.process_time() - c0
@@ -99,12 +101,13 @@ def main() -> None:
     parser.add_argument("--seconds", type=float, help="forces per set [s] (default 5; --quick 1)")
     parser.add_argument("--repeat", type=int, help="timings per path, the best kept (default 3; --quick 1)")
     parser.add_argument("--forces", choices=("track", "fleet", "both"), help="force sets (default both; --quick track)")
+    parser.add_argument("--table", help="unit-stress table (npz; default: the built-in frame's, built if needed)")
     args = parser.parse_args()
     seconds = args.seconds or (1.0 if args.quick else 5.0)
     repeat = args.repeat or (1 if args.quick else 3)
     sets = {"both": ("track", "fleet"), "track": ("track",), "fleet": ("fleet",)}[args.forces or
                                                                                   ("track" if args.quick else "both")]
-    path, _points, _measure = stress_source(default_config(), all_points=True)
+    path = args.table or stress_source(default_config(), all_points=True)[0]
     table = UnitStressTable.load(path)
     n = int(round(seconds / DT_S))
     print(f"bench_whole_frame: {table.n_points} points of {path}, {MEASURE}, {seconds:g} s at {1 / DT_S:g} Hz "
