@@ -138,8 +138,9 @@ def main() -> None:
         a, b = exact.stream.damage_with_residue, rounded.stream.damage_with_residue
         print(f"  stress rounded to float32 (not used): damage moves by up to {np.max(np.abs(b - a) / a):.1e} "
               f"relative over the first {min(n, 1000) * DT_S:g} s")
-        print(f"  memory: counter state {fused.memory_bytes() / 1e6:.0f} MB, scratch {fused.scratch_bytes() / 1e6:.0f} MB;"
-              f" a formed block {BLOCK * table.n_points * 8 / 1e6:.0f} MB (float64), not made by the fused path; "
+        print(f"  memory: counter state {fused.memory_bytes() / 1e6:.0f} MB, scratch "
+              f"{fused.scratch_bytes() / 1e6:.0f} MB; a formed block {BLOCK * table.n_points * 8 / 1e6:.0f} MB "
+              f"(float64), not made by the fused path; "
               f"peak RSS {resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:.0f} MB", flush=True)
 
 

@@ -310,7 +310,6 @@ def scan_reversals(block, c0, c1, prev_row, dirn, dscr, ev_at, ev_val):
     buffers and runs the scan again), or -1 at the first row holding a NaN or an infinity.
     """
     n, nc = block.shape
-    cap = ev_at.size
     marks = row_marks(TILE_CHANNELS)
     flat = block.reshape(-1)
     for c in range(c0, c1):
