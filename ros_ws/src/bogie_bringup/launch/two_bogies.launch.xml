@@ -7,7 +7,9 @@
   One dynamics_node simulates the half vehicle and publishes both bogies' forces
   (bogie: leading,trailing) on /leading/bogie/forces and /trailing/bogie/forces; each
   namespace runs the stress -> fatigue chain of monitor.launch.xml (source none, no recorder
-  of its own); one recorder in the root namespace records both (pattern .*/bogie/.*).
+  of its own); one recorder in the root namespace records both (pattern .*/bogie/.*), and
+  the optional dashboard shows both (bogies: leading,trailing: a selector on the page).
+  bogie run with the bogies option (leading,trailing) composes the same graph in one process.
   tests/test_bringup_launch.py checks this file without ros2 launch.
 -->
 <launch>
@@ -15,6 +17,7 @@
        description="ROS 2 parameter file keyed by node name (/**/dynamics_node, /**/stress_node, ...)"/>
   <arg name="table_path" description="unit-stress table (npz) of both stress nodes (the same frame)"/>
   <arg name="record" default="true" description="record both bogies' topics and /diagnostics to one MCAP bag"/>
+  <arg name="dashboard" default="false" description="serve the live dashboard of both bogies"/>
 
   <node pkg="bogie_dynamics" exec="dynamics_node" name="dynamics_node">
     <param from="$(var params_file)"/>
@@ -42,5 +45,10 @@
 
   <node pkg="bogie_recording" exec="recorder_node" name="recorder_node" if="$(var record)">
     <param from="$(var params_file)"/>
+  </node>
+
+  <node pkg="bogie_dashboard" exec="dashboard_node" name="dashboard_node" if="$(var dashboard)">
+    <param from="$(var params_file)"/>
+    <param name="bogies" value="leading,trailing"/>
   </node>
 </launch>

@@ -180,6 +180,7 @@ SCENARIOS = {
     "replay in a namespace, dashboard": ("monitor.launch.xml", {"namespace": "trailing", "source": "replay",
                                                                 "replay_file": str(SAMPLE_BAG), "dashboard": "true"}),
     "two bogies": ("two_bogies.launch.xml", {}),
+    "two bogies, dashboard": ("two_bogies.launch.xml", {"dashboard": "true"}),
 }
 
 
@@ -207,6 +208,9 @@ def test_two_bogies_has_one_source_and_one_recorder_and_a_chain_per_bogie():
     assert sorted(nodes) == ["/dynamics_node", "/leading/fatigue_node", "/leading/stress_node", "/recorder_node",
                              "/trailing/fatigue_node", "/trailing/stress_node"]
     assert nodes["/dynamics_node"].params["bogie"] == "leading,trailing"
+    with_dashboard = {n.name: n for n in launched("two_bogies.launch.xml", table_path="t.npz", dashboard="true")}
+    assert with_dashboard["dashboard_node"].namespace in ("", "/")
+    assert with_dashboard["dashboard_node"].params["bogies"] == "leading,trailing"
 
 
 def test_the_check_catches_an_undeclared_parameter_and_a_section_of_another_namespace(
