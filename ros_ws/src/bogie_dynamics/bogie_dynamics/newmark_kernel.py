@@ -97,7 +97,7 @@ def _advance_mode_shapes(phi, psi, rot_c, rot_s):
                 psi[j, p, k] = b * rot_c[p, k] - a * rot_s[p, k]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _solve_small(A, b, n):
     """Gaussian elimination with partial pivoting on the leading n x n of A (overwritten)."""
     for k in range(n):
@@ -121,7 +121,7 @@ def _solve_small(A, b, n):
         b[i] = s / A[i, i]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _residual(S, d0, d, P, out, nc):
     """out = d - d0 + S P (the contact equations' residual); returns its squared norm."""
     res = 0.0
@@ -134,7 +134,7 @@ def _residual(S, d0, d, P, out, nc):
     return res
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _newton(S, d0, d, P, law, ch, klin, tol, max_iter, nc, J, w):
     """Solve d + S P(d) = d0 for the contact compressions d (in place, P updated): Newton with
     step halving on the residual norm; converged when the last update is <= tol [m], or when
