@@ -9,25 +9,34 @@ DAMAGING_SN, so equal damages are not equal zeros).  Printed side by side:
 
 * bag decoding [MB/s per core]: the project's reader (``read_messages(...,
   numpy_arrays=True)``: CDR arrays as numpy views) against mcap-ros2-support's decoder,
-  on one process; MB are the bags' file bytes;
+  on one process, and the floor under it: the walk over the records alone (the chunks'
+  zstd decompression and CRC); MB are the bags' file bytes; best of 3;
 * the pipeline [x real time per core] at 50 hotspots: the serial ``bogie life`` path
-  (``life_cli.feed_bag`` bag by bag, one thread) and ``bogie fleet`` on 1 and 2 worker
-  processes (its figure divided by the workers), and the 1 -> 2 workers speed-up;
+  (``life_cli.read_bag`` bag by bag, one thread) and ``bogie fleet`` on 1 and 2 worker
+  processes (its figure divided by the workers), and the 1 -> 2 workers speed-up; each
+  also per CPU-second (signal seconds over the CPU time the process or the workers used:
+  less sensitive to other processes on a shared machine than the wall clock);
+* the demo's 10 kHz bag (``--demo-bag``, default ``bags/random_fra4_80kmh`` as ``make
+  demo`` records it; without it a synthetic bag of 10 kHz forces in blocks of 1,000, as
+  the demo's dynamics node publishes them, of ``--demo-seconds``): decoding, serial
+  ``bogie life`` and ``bogie fleet`` on one worker;
 * the whole frame [point-samples/s per core]: every point of the default table (72,448
   stress points) through the same path on one thread, over ``--frame-seconds`` of one bag;
 * the ledger against a serial one-pass count of each bogie's whole history (one
   StreamingRainflow over its bags in time order): cycles and max range exact, damage to
   1e-12 relative;
-* the peak RSS of each worker process (bags are streamed block by block: it is bounded
-  by the table, the counter state and one block, not by the bag's size).
+* the peak RSS of each worker process, for the fleet's bags and for the demo's bag (bags
+  are streamed: one chunk and one batch of blocks at a time, so it is bounded by the
+  table, the counter state and the batch, not by the bag's size);
+* at the end, every target with its figure and met / NOT met.
 
 Cluster start-up, each worker's warm-up (one bag counted: imports, table, compiled
 kernels) and bag writing are not timed.  The 2 cores of the machine may be shared:
 figures are noisy, so ``os.getloadavg()`` is printed with them.  Targets are reported
 as met or not, never asserted.
 
-    python bench/bench_fleet.py            # 4 bogies x 20 bags x 60 s (a few minutes)
-    python bench/bench_fleet.py --quick    # 2 bogies x 4 bags x 20 s, 2 s of whole frame
+    python bench/bench_fleet.py            # 4 bogies x 20 bags x 60 s, 180 s demo bag (several minutes)
+    python bench/bench_fleet.py --quick    # 2 bogies x 4 bags x 20 s, 2 s of whole frame, 20 s demo bag
 """
 from __future__ import annotations
 
@@ -44,15 +53,17 @@ from bogie_bringup.builtin_frame import builtin_hotspot_table
 from bogie_bringup.fleet import synthetic
 from bogie_bringup.fleet.engine import make_cluster, run
 from bogie_bringup.fleet.work import StressSetup
-from bogie_bringup.life_cli import FORCE_TOPIC, fatigue_monitor, feed_bag, stress_source
+from bogie_bringup.life_cli import BATCH_VALUES, FORCE_TOPIC, fatigue_monitor, read_bag, stress_setup, stress_source
 from bogie_bringup.run_cli import default_config
-from bogie_recording.bag_reader import read_messages
+from bogie_recording.bag_reader import bag_files, iter_raw_records, read_messages
 from bogie_fatigue.rainflow import StreamingRainflow
 from bogie_stress import UnitStressTable
 from bogie_stress.pytest_plugin import DAMAGING_SN
 
 DT_S = 1e-3
 BLOCK = 100
+DEMO_BAG = Path("bags/random_fra4_80kmh")
+DEMO_DT_S, DEMO_BLOCK = 1e-4, 1000
 T0_NS = 1_700_000_000 * 10 ** 9
 TARGETS = {"decode_mb_s": 200.0, "x_real_time": 150.0, "point_samples_s": 1e8, "speedup": 1.7}
 
@@ -61,8 +72,15 @@ def load() -> str:
     return "load average " + " ".join(f"{v:.2f}" for v in os.getloadavg())
 
 
-def verdict(value: float, target: float) -> str:
-    return f"{'met' if value >= target else 'NOT met'} (target >= {target:g})"
+SUMMARY: list[str] = []
+
+
+def verdict(value: float, target: float, what: str = "") -> str:
+    """'met' / 'NOT met' against the target; with ``what``, also a line of the final summary."""
+    text = f"{'met' if value >= target else 'NOT met'} (target >= {target:g})"
+    if what:
+        SUMMARY.append(f"  {what:<58} {value:10.4g}   {text}")
+    return text
 
 
 def write_fleet(root: Path, bogies: int, bags: int, seconds: float) -> dict[str, list[Path]]:
@@ -83,32 +101,71 @@ def write_fleet(root: Path, bogies: int, bags: int, seconds: float) -> dict[str,
 
 
 def bag_bytes(bags) -> int:
-    return sum(f.stat().st_size for bag in bags for f in Path(bag).glob("*.mcap"))
+    return sum(os.path.getsize(f) for bag in bags for f in bag_files(str(bag)))
 
 
-def decode_rate(bags, numpy_arrays: bool) -> float:
-    """MB/s of reading and decoding every force block of ``bags`` (one process)."""
-    started = time.perf_counter()
+def best_rate(bags, run, repeats: int = 3) -> float:
+    """MB/s of ``run(bag)`` over every bag, the best of ``repeats`` passes (one process)."""
+    best = float("inf")
+    for _ in range(repeats):
+        started = time.perf_counter()
+        for bag in bags:
+            run(bag)
+        best = min(best, time.perf_counter() - started)
+    return bag_bytes(bags) / 1e6 / best
+
+
+def decode(bag, numpy_arrays: bool = True, topics=(FORCE_TOPIC,)) -> None:
+    """Read and decode every message of ``topics`` (None: all) of a bag."""
     values = 0
-    for bag in bags:
-        for recorded in read_messages(str(bag), topics=[FORCE_TOPIC], numpy_arrays=numpy_arrays):
-            values += len(recorded.message.data_n)
-    wall = time.perf_counter() - started
+    for recorded in read_messages(str(bag), topics=topics, numpy_arrays=numpy_arrays):
+        values += 1
     assert values > 0
-    return bag_bytes(bags) / 1e6 / wall
 
 
-def serial_life(bags, config: Path, table) -> tuple[float, float]:
-    """(seconds of signal, wall s) of ``bogie life``'s path over each bag in turn, one thread."""
-    signal_s = wall = 0.0
+def walk(bag) -> None:
+    """The records of a bag's files, chunks decompressed and checked, nothing decoded."""
+    for path in bag_files(str(bag)):
+        for _ in iter_raw_records(path):
+            pass
+
+
+def decoding_lines(name: str, bags, peer_bags) -> float:
+    """Print the decoding rates of ``bags`` (ours, mcap-ros2-support's on ``peer_bags``, the
+    walk alone); returns ours."""
+    ours = best_rate(bags, decode)
+    floor = best_rate(bags, walk)
+    peer = best_rate(peer_bags, lambda bag: decode(bag, numpy_arrays=False), repeats=1)
+    print(f"bag decoding, {name}, one process: bogie_common.cdr {ours:8.1f} MB/s   mcap-ros2-support {peer:6.1f} MB/s"
+          f"   ratio {ours / peer:5.1f}x   records walked alone (decompression, CRC) {floor:7.1f} MB/s   "
+          f"{verdict(ours, TARGETS['decode_mb_s'], f'bag decoding, {name} [MB/s per core]')}   {load()}", flush=True)
+    return ours
+
+
+def serial_life(bags, config: Path) -> tuple[float, float, float]:
+    """(seconds of signal, wall s, CPU s) of ``bogie life``'s path over each bag in turn, one thread."""
+    signal_s = wall = cpu = 0.0
     for bag in bags:
         monitor = fatigue_monitor(config)
         monitor.threads = 1
-        started = time.perf_counter()
-        feed_bag(str(bag), monitor, table, "signed_von_mises")
+        stage = stress_setup(config).stage(threads=1)
+        started, started_cpu = time.perf_counter(), time.process_time()
+        read_bag(str(bag), monitor, stage)
         wall += time.perf_counter() - started
+        cpu += time.process_time() - started_cpu
         signal_s += monitor.elapsed_s
-    return signal_s, wall
+    return signal_s, wall, cpu
+
+
+def serial_lines(name: str, bags, config: Path) -> float:
+    """Print the serial bogie life figures of ``bags``; returns the seconds of signal."""
+    signal_s, wall, cpu = serial_life(bags, config)
+    x = signal_s / wall
+    print(f"serial bogie life path, {name} (50 hotspots, 1 thread): {signal_s:.0f} s of signal in {wall:.1f} s = "
+          f"{x:.0f}x real time per core ({signal_s / cpu:.0f}x per CPU-second)   "
+          f"{verdict(x, TARGETS['x_real_time'], f'serial bogie life, {name} [x real time per core]')}   {load()}",
+          flush=True)
+    return signal_s
 
 
 def one_pass(bags, table, model) -> StreamingRainflow:
@@ -122,15 +179,22 @@ def one_pass(bags, table, model) -> StreamingRainflow:
     return counter
 
 
-def fleet_run(workers: int, bag_root: Path, setup: StressSetup, monitor):
-    """(result, wall s, peak RSS MB per worker) of the fleet on an embedded cluster."""
+def fleet_run(workers: int, inputs: list[str], setup: StressSetup, monitor, warm_bag: str):
+    """(result, wall s, CPU s of the workers, peak RSS MB per worker) of the fleet on an
+    embedded cluster."""
     with make_cluster(workers) as client:
-        client.run(_warm_up, setup, monitor, str(next(bag_root.iterdir())))   # imports, table, kernels: untimed
+        client.run(_warm_up, setup, monitor, warm_bag)   # imports, table, compiled kernels: untimed
+        cpu0 = client.run(_cpu_s)
         started = time.perf_counter()
-        result = run(client, [str(bag_root)], setup, monitor, ledger=None, curves=False)
+        result = run(client, inputs, setup, monitor, ledger=None, curves=False)
         wall = time.perf_counter() - started
+        cpu = sum(client.run(_cpu_s).values()) - sum(cpu0.values())
         rss = client.run(_peak_rss_mb)
-    return result, wall, sorted(rss.values())
+    return result, wall, cpu, sorted(rss.values())
+
+
+def _cpu_s() -> float:
+    return time.process_time()
 
 
 def _warm_up(setup: StressSetup, monitor, bag: str) -> None:
@@ -174,20 +238,49 @@ def whole_frame(bag: Path, config: Path, seconds: float) -> tuple[int, float, fl
     synthetic.write_bag(cut, part, DT_S, block_size=BLOCK, start_ns=T0_NS)
     monitor = fatigue_monitor(config)
     monitor.threads = 1
+    stage = StressSetup(path).stage(threads=1)
     started = time.perf_counter()
-    feed_bag(str(cut), monitor, table, "signed_von_mises")
+    read_bag(str(cut), monitor, stage)
     wall = time.perf_counter() - started
     samples = round(monitor.elapsed_s / DT_S)
     return table.n_points, table.n_points * samples / wall, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 
 
+def demo_bag(args, root: Path) -> tuple[Path, str]:
+    """The demo's 10 kHz bag, or a synthetic one like it (forces alone) when it is not there."""
+    if args.demo_bag.is_dir() or args.demo_bag.is_file():
+        return args.demo_bag, f"{args.demo_bag} (recorded by the demo: every topic)"
+    seconds = args.demo_seconds or (20.0 if args.quick else 180.0)
+    path = root / "demo_10khz"
+    synthetic.write_bag(path, synthetic.forces(int(round(seconds / DEMO_DT_S)), DEMO_DT_S, seed=99), DEMO_DT_S,
+                        block_size=DEMO_BLOCK, start_ns=T0_NS, identity={"vehicle": "DEMO", "bogie": "leading"})
+    return path, (f"synthetic {seconds:g} s of forces at 10 kHz in blocks of {DEMO_BLOCK} ({args.demo_bag} not found: "
+                  f"'make demo' records it)")
+
+
+def fleet_lines(name: str, workers: int, inputs, setup, monitor, signal_s: float, warm_bag: str):
+    """Print a fleet run's figures; returns (result, wall s)."""
+    result, wall, cpu, rss = fleet_run(workers, inputs, setup, monitor, warm_bag)
+    assert not result.errors, result.errors
+    per_core = signal_s / wall / workers
+    print(f"bogie fleet, {name}, {workers} worker(s): {wall:.1f} s = {signal_s / wall:.0f}x real time, {per_core:.0f}x "
+          f"per core ({signal_s / cpu:.0f}x per CPU-second of the workers)   "
+          f"{verdict(per_core, TARGETS['x_real_time'], f'bogie fleet, {name}, {workers} worker(s) [x real time/core]')}"
+          f"   peak RSS per worker {', '.join(f'{r:.0f}' for r in rss)} MB   {load()}", flush=True)
+    return result, wall, rss
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--quick", action="store_true", help="2 bogies x 4 bags x 20 s, 2 s of whole frame")
+    parser.add_argument("--quick", action="store_true",
+                        help="2 bogies x 4 bags x 20 s, 2 s of whole frame, 20 s demo bag")
     parser.add_argument("--bogies", type=int)
     parser.add_argument("--bags", type=int, help="bags per bogie")
     parser.add_argument("--seconds", type=float, help="length of each bag [s]")
     parser.add_argument("--frame-seconds", type=float, help="signal through the whole frame [s]")
+    parser.add_argument("--demo-bag", type=Path, default=DEMO_BAG, help=f"the demo's 10 kHz bag (default {DEMO_BAG})")
+    parser.add_argument("--demo-seconds", type=float, help="length of the synthetic 10 kHz bag when --demo-bag is "
+                                                           "not there [s] (default 180, 20 with --quick)")
     args = parser.parse_args()
     bogies = args.bogies or (2 if args.quick else 4)
     n_bags = args.bags or (4 if args.quick else 20)
@@ -208,42 +301,44 @@ def main() -> None:
         units = write_fleet(root / "bags", bogies, n_bags, seconds)
         every_bag = [bag for bags in units.values() for bag in bags]
         total_mb = bag_bytes(every_bag) / 1e6
+        demo, demo_what = demo_bag(args, root)
+        demo_mb = bag_bytes([demo]) / 1e6
         print(f"fleet written: {len(every_bag)} bags, {total_mb:.1f} MB, "
-              f"{len(every_bag) * seconds / 3600:.2f} h of signal", flush=True)
+              f"{len(every_bag) * seconds / 3600:.2f} h of signal; demo bag: {demo_what}, {demo_mb:.1f} MB", flush=True)
 
-        ours = decode_rate(every_bag, numpy_arrays=True)
-        peer = decode_rate(every_bag[:1], numpy_arrays=False)
-        print(f"\nbag decoding, one process:  bogie_recording.cdr {ours:8.1f} MB/s   mcap-ros2-support "
-              f"{peer:6.1f} MB/s   ratio {ours / peer:5.1f}x   {verdict(ours, TARGETS['decode_mb_s'])}   "
-              f"{load()}", flush=True)
-
-        signal_s, wall = serial_life(every_bag, config, table)
-        life_x = signal_s / wall
-        print(f"serial bogie life path ({table.n_points} hotspots, 1 thread): {signal_s:.0f} s of signal in "
-              f"{wall:.1f} s = {life_x:.0f}x real time per core   {verdict(life_x, TARGETS['x_real_time'])}   "
-              f"{load()}", flush=True)
+        print()
+        decoding_lines("synthetic fleet", every_bag, every_bag[:1])
+        decoding_lines("demo bag", [demo], [demo])
+        signal_s = serial_lines("synthetic fleet", every_bag, config)
+        demo_signal_s = serial_lines("demo bag", [demo], config)
 
         monitor = fatigue_monitor(config)
         monitor.threads = 1
-        setup = StressSetup(*stress_source(config))
+        setup = stress_setup(config)
         walls = {}
         for workers in (1, 2):
-            result, walls[workers], rss = fleet_run(workers, root / "bags", setup, monitor)
-            per_core = signal_s / walls[workers] / workers
-            print(f"bogie fleet, {workers} worker(s): {walls[workers]:.1f} s = {signal_s / walls[workers]:.0f}x "
-                  f"real time, {per_core:.0f}x per core   {verdict(per_core, TARGETS['x_real_time'])}   "
-                  f"peak RSS per worker {', '.join(f'{r:.0f}' for r in rss)} MB   {load()}", flush=True)
-            assert not result.errors, result.errors
+            result, walls[workers], rss = fleet_lines("synthetic fleet", workers, [str(root / "bags")], setup, monitor,
+                                                      signal_s, str(every_bag[0]))
         speedup = walls[1] / walls[2]
-        print(f"1 -> 2 workers: {speedup:.2f}x   {verdict(speedup, TARGETS['speedup'])}")
+        print(f"1 -> 2 workers: {speedup:.2f}x   {verdict(speedup, TARGETS['speedup'], '1 -> 2 workers [speed-up]')}")
         exact, worst = compare(result, units, table, monitor.model)
+        ledger_met = exact and worst <= 1e-12
         print(f"ledger (2 workers) against a one-pass serial count of each bogie: cycles and max range "
               f"{'exact' if exact else 'DIFFER'}, damage within {worst:.1e} relative   "
-              f"{'met' if exact and worst <= 1e-12 else 'NOT met'} (target exact, 1e-12)", flush=True)
+              f"{'met' if ledger_met else 'NOT met'} (target exact, 1e-12)", flush=True)
+        SUMMARY.append(f"  {'ledger = serial (cycles exact, damage 1e-12)':<58} {worst:10.2g}   "
+                       f"{'met' if ledger_met else 'NOT met'}")
+        _, _, demo_rss = fleet_lines("demo bag", 1, [str(demo)], setup, monitor, demo_signal_s, str(every_bag[0]))
+        print(f"memory per worker: peak RSS {max(rss):.0f} MB counting bags of {total_mb / len(every_bag):.1f} MB, "
+              f"{demo_rss[0]:.0f} MB counting the {demo_mb:.0f} MB demo bag: blocks are streamed (one chunk of the "
+              f"file, at most {BATCH_VALUES * 8 / 2 ** 20:.0f} MB of stress per batch), never a whole bag", flush=True)
 
         points, rate, rss = whole_frame(every_bag[0], config, frame_seconds)
         print(f"whole frame, {points} points x {frame_seconds:g} s, 1 thread: {rate:.3g} point-samples/s per core   "
-              f"{verdict(rate, TARGETS['point_samples_s'])}   peak RSS {rss:.0f} MB   {load()}", flush=True)
+              f"{verdict(rate, TARGETS['point_samples_s'], 'whole frame [point-samples/s per core]')}   "
+              f"peak RSS {rss:.0f} MB   {load()}", flush=True)
+    print(f"\ntargets ({load()}; figures taken under load are low):")
+    print("\n".join(SUMMARY))
 
 
 if __name__ == "__main__":

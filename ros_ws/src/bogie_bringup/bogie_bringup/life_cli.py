@@ -32,7 +32,7 @@ from types import SimpleNamespace
 
 import numpy as np
 from bogie_common.parameters import with_defaults
-from bogie_common.stream_integrity import LegacyRuns, SequenceTracker
+from bogie_common.stream_integrity import LegacyRuns
 from bogie_recording import bag_files, block_array, iter_records, read_messages
 
 from .builtin_frame import BUILTIN, DEFAULT_FE_DIR, builtin_hotspot_table
@@ -90,15 +90,16 @@ def stress_values(config: Path, method: str | None = None) -> dict:
     return with_defaults(StressNode.PARAMETERS, checked_config(config, method).get("stress_node", {}))
 
 
-def force_stage(config: Path, table, measure: str, threads=None):
-    """The stress node's ForceStage on ``table``: its plausibility bound and sequence rules (its
-    stress counted without being formed, ``deferred``: the same bits, see
-    ``bogie_stress.superposed_rainflow``)."""
-    from bogie_stress.force_stage import ForceStage
+def stress_setup(config: Path, table_path: str | None = None, all_points: bool = False,
+                 method: str | None = None):
+    """The stress node's :class:`~bogie_bringup.fleet.work.StressSetup` in ``config``: table
+    file, points, measure (:func:`stress_source`) and its input rules (max_abs_force_n,
+    max_sequence_jump); ``setup.stage(threads)`` is its ForceStage."""
+    from .fleet.work import StressSetup
 
-    values = stress_values(config)
-    return ForceStage(table, measure, values["max_abs_force_n"], SequenceTracker(max_jump=values["max_sequence_jump"]),
-                      threads, deferred=True)
+    values = stress_values(config, method)
+    return StressSetup(*stress_source(config, table_path, all_points, method), values["max_abs_force_n"],
+                       values["max_sequence_jump"])
 
 
 def stress_model(config: Path, table_path: str | None = None, all_points: bool = False,
@@ -136,21 +137,8 @@ def accumulate(bag: str, config: Path, table_path: str | None = None, stress: bo
     if stress and (table_path or all_points):
         raise LifeInputError("--table and --all-points apply to force blocks; --stress reads the recorded stresses")
     monitor = fatigue_monitor(config, method)
-    stage = None
-    if not stress:
-        table, measure = stress_model(config, table_path, all_points, method)
-        stage = force_stage(config, table, measure, monitor.threads)
+    stage = None if stress else stress_setup(config, table_path, all_points, method).stage(monitor.threads)
     return read_bag(bag, monitor, stage)
-
-
-def feed_bag(bag: str, monitor, table=None, measure: str | None = None, strict: bool = False):
-    """Every block of a bag into ``monitor``: force blocks through ``table`` and ``measure``
-    (the stress node's ForceStage with its default bounds), or, without a table, the
-    recorded stress blocks. Returns the monitor (see :func:`read_bag`)."""
-    from bogie_stress.force_stage import ForceStage
-
-    stage = None if table is None else ForceStage(table, measure, threads=monitor.threads, deferred=True)
-    return read_bag(bag, monitor, stage, strict)[0]
 
 
 def read_bag(bag: str, monitor, stage=None, strict: bool = False):

@@ -195,3 +195,28 @@ def test_bogie_run_names_its_table_and_fleet_tells_another(fleet, small_table, t
     (message,) = result.messages
     assert message.startswith("bags recorded by a graph using another unit-stress table") and ": 1, " in message
     assert message.endswith(f"(first: {tmp_path / 'other'})")
+
+
+def test_a_bag_is_counted_with_the_configurations_input_rules(tmp_path, small_table, damaging_sn):
+    """The fleet's task applies the stress node's max_abs_force_n of the configuration (it used
+    the default bound): a bound at the median of the blocks' peak forces refuses the blocks above it,
+    as the live stress node with this configuration would."""
+    from bogie_bringup.fleet.inputs import Listed
+    from bogie_bringup.life_cli import stress_setup
+
+    bag = tmp_path / "bag"
+    forces = synthetic.forces(2000, DT, 3)
+    synthetic.write_bag(bag, forces, DT, start_ns=T0, identity={"vehicle": "V1", "bogie": "leading"})
+    peaks = np.abs(forces).reshape(20, 100 * 6).max(axis=1)
+    bound = float(np.median(peaks))
+    config = tmp_path / "bounded.yaml"
+    config.write_text(yaml.safe_dump({
+        "stress_node": {"ros__parameters": {"table_path": str(small_table), "max_abs_force_n": bound}},
+        "fatigue_node": {"ros__parameters": {"material": {"sut_pa": 490e6, "sy_pa": 260e6}, "sn": damaging_sn}}}))
+    setup = stress_setup(config)
+    assert (setup.max_abs_force_n, setup.table_path) == (bound, str(small_table))
+    monitor = fatigue_monitor(config)
+    monitor.threads = 1
+    result = count_bag(identify(Listed(str(bag))), setup, monitor)
+    over = int(np.count_nonzero(peaks > bound))
+    assert 0 < over < 20 and result.blocks_accepted == 20 - over

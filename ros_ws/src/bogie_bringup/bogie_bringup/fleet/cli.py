@@ -40,17 +40,16 @@ def register(subparsers) -> None:
 
 
 def cmd_fleet(args) -> int:
-    from ..life_cli import fatigue_monitor, stress_model, stress_source
+    from ..life_cli import fatigue_monitor, stress_model, stress_setup
     from ..run_cli import default_config
     from .engine import make_cluster, run
     from .ledger import Ledger, settings_of
-    from .work import StressSetup
 
     inputs = list(args.bags) + ([args.manifest] if args.manifest else [])
     if not inputs:
         raise ValueError("fleet: no bags given (bag folders, .mcap files, globs or --manifest)")
     config = Path(args.config) if args.config else default_config()
-    setup = StressSetup(*stress_source(config, args.table, args.all_points))
+    setup = stress_setup(config, args.table, args.all_points)
     table = setup.table()                       # fails here, once, for a bad table
     monitor = fatigue_monitor(config)
     monitor.threads = 1                          # one worker process per core: no kernel threads

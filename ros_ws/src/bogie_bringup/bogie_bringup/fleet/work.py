@@ -1,7 +1,7 @@
 """The work of a fleet run, ROS-free and picklable: one bag -> counter state and exposure;
 two consecutive results -> their join.
 
-A bag goes through exactly the steps of ``bogie life`` (``life_cli.feed_bag``: force
+A bag goes through exactly the steps of ``bogie life`` (``life_cli.read_bag``: force
 blocks -> the stress node's superposition with the same table and measure -> the fatigue
 node's checks and counting), with the counter a ``SegmentRainflow`` so that the bags of
 a bogie can be joined exactly afterwards (``bogie_fatigue.rainflow.combine``).  A bag that
@@ -18,28 +18,44 @@ from pathlib import Path
 
 import numpy as np
 
+from bogie_common.stream_integrity import MAX_JUMP_BLOCKS, SequenceTracker
 from bogie_fatigue.rainflow import SegmentRainflow, combine
+from bogie_stress.force_blocks import MAX_ABS_FORCE_N
 
 from .inputs import BagIdentity
 
 
 @dataclass(frozen=True)
 class StressSetup:
-    """What the stress node would use: a table file, the points taken from it, the measure.
+    """What the stress node would use: a table file, the points taken from it, the measure,
+    and its input rules (plausibility bound of a force, largest sequence jump).
 
     ``points`` empty: every point of the table (the whole frame)."""
 
     table_path: str
     points: tuple = ()
     measure: str = "signed_von_mises"
+    max_abs_force_n: float = MAX_ABS_FORCE_N
+    max_sequence_jump: int = MAX_JUMP_BLOCKS
 
     def table(self):
         return _load_table(self.table_path, self.points)
 
+    def stage(self, threads: int | None = None):
+        """The stress node's ForceStage: this table, measure and input rules (its stress
+        counted without being formed, ``deferred``: the same bits, see
+        ``bogie_stress.superposed_rainflow``)."""
+        from bogie_stress.force_stage import ForceStage
+
+        return ForceStage(self.table(), self.measure, self.max_abs_force_n,
+                          SequenceTracker(max_jump=self.max_sequence_jump), threads, deferred=True)
+
     def digest(self) -> str:
-        """SHA-256 of the table file, the points and the measure: what the stresses depend on."""
+        """SHA-256 of the table file, the points, the measure and the input rules: what the
+        counted stresses depend on."""
         h = hashlib.sha256(file_digest(self.table_path).encode())
-        h.update(repr((tuple(map(str, self.points)), self.measure)).encode())
+        h.update(repr((tuple(map(str, self.points)), self.measure, float(self.max_abs_force_n),
+                       int(self.max_sequence_jump))).encode())
         return h.hexdigest()
 
 
@@ -85,14 +101,14 @@ class BagFailure:
 
 def count_bag(identity: BagIdentity, setup: StressSetup, monitor_prototype) -> BagCount | BagFailure:
     """One bag through stress and fatigue (``bogie life``'s steps); never raises for a bad bag."""
-    from ..life_cli import feed_bag
+    from ..life_cli import read_bag
 
     monitor = copy.deepcopy(monitor_prototype)
     try:
         table = setup.table()
         monitor.stream = SegmentRainflow(table.n_points, model=monitor.model, max_residue=monitor.max_residue,
                                          threads=monitor.threads)
-        feed_bag(identity.bag, monitor, table, setup.measure, strict=True)
+        read_bag(identity.bag, monitor, setup.stage(monitor.threads), strict=True)
     except (ValueError, OSError, EOFError, RuntimeError) as exc:   # the reader's and checks' errors
         return BagFailure(identity.bag, f"{type(exc).__name__}: {exc}")
     return BagCount(identity.unit, [identity], monitor.stream, monitor.distance_m, monitor.elapsed_s,
