@@ -136,7 +136,8 @@ def decoding_lines(name: str, bags, peer_bags) -> float:
     ours = best_rate(bags, decode)
     floor = best_rate(bags, walk)
     peer = best_rate(peer_bags, lambda bag: decode(bag, numpy_arrays=False), repeats=1)
-    print(f"bag decoding, {name}, one process: bogie_common.cdr {ours:8.1f} MB/s   mcap-ros2-support {peer:6.1f} MB/s"
+    print(f"bag decoding, {name}, one process: bogie_recording.cdr {ours:8.1f} MB/s   mcap-ros2-support "
+          f"{peer:6.1f} MB/s"
           f"   ratio {ours / peer:5.1f}x   records walked alone (decompression, CRC) {floor:7.1f} MB/s   "
           f"{verdict(ours, TARGETS['decode_mb_s'], f'bag decoding, {name} [MB/s per core]')}   {load()}", flush=True)
     return ours
