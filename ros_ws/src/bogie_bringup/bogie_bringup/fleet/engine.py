@@ -38,24 +38,16 @@ class FleetResult:
     messages: list = field(default_factory=list)
 
 
-#: Dask settings of the embedded cluster's workers: no statistical profiler (it samples every
-#: thread's stack every 10 ms under the GIL the counting thread needs; the dashboard's
-#: task stream and progress stay).
-EMBEDDED_WORKER_CONFIG = {"distributed.worker.profile.enabled": False}
-
-
 def make_cluster(workers: int | None = None, scheduler: str | None = None):
     """A Client of ``scheduler`` (tcp://HOST:8786), or of an embedded LocalCluster with one
-    single-threaded worker process per core (``workers``; :data:`EMBEDDED_WORKER_CONFIG`)."""
-    import dask
+    single-threaded worker process per core (``workers``)."""
     from distributed import Client, LocalCluster
 
     if scheduler:
         return Client(scheduler)
     n = workers or os.cpu_count() or 1
-    with dask.config.set(EMBEDDED_WORKER_CONFIG):
-        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0",
-                               silence_logs=logging.ERROR)
+    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0",
+                           silence_logs=logging.ERROR)
     return Client(cluster)
 
 
