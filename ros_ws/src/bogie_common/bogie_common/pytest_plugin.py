@@ -11,6 +11,9 @@ The context is shut down after the test. ``ros_domain_id`` alone is for tests th
 nodes in subprocesses (pass it as ROS_DOMAIN_ID). The ``slow`` marker is registered here
 too, so ``--strict-markers`` accepts it in every package. ``tiny_tmpfs`` makes a real
 full disk (a small tmpfs; root only, else the test is skipped with the reason).
+``split_histories`` is the hypothesis strategy of the rainflow counters' property tests: they
+demand the same answer for a history however it is split, and draw the history and the split
+the same way.
 """
 from __future__ import annotations
 
@@ -19,7 +22,9 @@ import shutil
 import subprocess
 from pathlib import Path
 
+import numpy as np
 import pytest
+from hypothesis import strategies as st
 
 from .testing import next_domain_id
 
@@ -70,3 +75,17 @@ def tiny_tmpfs(tmp_path):
     yield mount
     for point in mounted:
         subprocess.run(["umount", "-l", str(point)], capture_output=True)
+
+
+def split_histories(make_history, kinds, max_samples, max_channels, max_cuts):
+    """Strategy of ``(x, cuts)``: ``x = make_history(rng, n, n_channels, kind)`` for a random
+    seed, ``n`` in 0..max_samples, ``n_channels`` in 1..max_channels and ``kind`` one of
+    ``kinds``; ``cuts`` up to ``max_cuts`` sorted split points in 0..n for ``np.split``
+    (empty and one-sample pieces included)."""
+    @st.composite
+    def draw_split(draw):
+        rng = np.random.default_rng(draw(st.integers(0, 2 ** 32 - 1)))
+        n = draw(st.integers(0, max_samples))
+        x = make_history(rng, n, draw(st.integers(1, max_channels)), draw(st.sampled_from(kinds)))
+        return x, np.sort(rng.integers(0, n + 1, size=draw(st.integers(0, max_cuts))))
+    return draw_split()

@@ -9,7 +9,7 @@ from hypothesis import given, settings
 
 from bogie_fatigue.model_config import build_model
 from bogie_fatigue.rainflow import SegmentRainflow, StreamingRainflow, combine
-from bogie_fatigue.testing import split_histories
+from bogie_common.pytest_plugin import split_histories
 
 # the fatigue node's model (Shigley estimate, Goodman), with the Haibach tail below Se so that
 # small cycles count too

@@ -7,7 +7,7 @@ from scipy import signal as sps
 
 from bogie_fatigue import damage, mean_stress, sn
 from bogie_fatigue.rainflow import StreamingRainflow, count_cycles
-from bogie_fatigue.testing import split_histories
+from bogie_common.pytest_plugin import split_histories
 
 SUT = 490e6
 MODEL = damage.FatigueModel(sn.shigley_estimate(SUT, reliability=0.99, continuation="haibach"),
