@@ -34,6 +34,7 @@ best of each (a shared VM's per-core speed swings between runs).
 """
 import argparse
 import os
+import threading
 import time
 
 import blas_one_thread  # noqa: F401  (before numpy)
@@ -41,7 +42,9 @@ import numpy as np
 from bogie_common.channel_threads import machine_threads
 from scipy import signal
 
-from bogie_fatigue import damage, mean_stress, sn
+from bogie_common.stream_integrity import BlockId
+from bogie_fatigue import _kernel, damage, mean_stress, sn
+from bogie_fatigue.monitor import FatigueMonitor
 from bogie_fatigue.rainflow import StreamingRainflow
 
 FS_ROUGH_HZ = 1000.0
@@ -91,6 +94,61 @@ def ours(forces, unit, block, fm, threads, dtype=np.float64):
             counter.push(stress[r0:r0 + block])
             busy += time.perf_counter() - t
     return busy, counter
+
+
+class KernelClock:
+    """CPU time spent inside the compiled kernels of a push (they hold no GIL), per thread:
+    wraps ``_kernel.scan_reversals`` and ``_kernel.serve_events`` (the module attributes the
+    counter calls) while the ``with`` block runs."""
+
+    KERNELS = ("scan_reversals", "serve_events")
+
+    def __enter__(self):
+        self.seconds = {}
+        self._saved = {name: getattr(_kernel, name) for name in self.KERNELS}
+        for name, fn in self._saved.items():
+            setattr(_kernel, name, self._timed(fn))
+        return self
+
+    def _timed(self, fn):
+        def timed(*args):
+            t = time.thread_time()
+            out = fn(*args)
+            key = threading.get_ident()
+            self.seconds[key] = self.seconds.get(key, 0.0) + time.thread_time() - t
+            return out
+        return timed
+
+    def __exit__(self, *exc):
+        for name, fn in self._saved.items():
+            setattr(_kernel, name, fn)
+
+
+def serial_fraction(forces, unit, block, fm, through_monitor):
+    """Serial fraction s of a push on one thread: the CPU time outside the GIL-free kernels
+    (Python, numpy, buffer growth, argument passing: what one thread does while the others
+    wait) over all the push's CPU time, and the bound on the speed-up it leaves with 2
+    threads, 1 / (s + (1 - s) / 2). ``through_monitor``: through ``FatigueMonitor.accept``,
+    the fatigue node's and ``bogie life``'s path (block checks, sequence, hotspot set)."""
+    n_hot = unit.shape[1]
+    hotspots = (list(range(n_hot)), [f"p{j}" for j in range(n_hot)], [""] * n_hot)
+    monitor = FatigueMonitor(fm, threads=1)
+    counter = StreamingRainflow(n_hot, model=fm, threads=1)
+    cpu, seq = 0.0, 0
+    with KernelClock() as clock:
+        for c0 in range(0, forces.shape[0], 1000):
+            stress = forces[c0:c0 + 1000] @ unit
+            for r0 in range(0, stress.shape[0], block):
+                part = stress[r0:r0 + block]
+                t = time.thread_time()
+                if through_monitor:
+                    monitor.accept(BlockId("bench", "run", seq), hotspots, part, part.shape[0], 1e-3)
+                else:
+                    counter.push(part)
+                cpu += time.thread_time() - t
+                seq += 1
+    s = max(0.0, 1.0 - sum(clock.seconds.values()) / cpu)
+    return s, 1.0 / (s + (1.0 - s) / 2.0)
 
 
 def damage_from_pairs(fm, a, b, count):
@@ -201,6 +259,11 @@ def run_workload(title, forces, n_hot, n_peer, fm, rng, threads, repeats):
     print(f"float32 stress (blocks of 1000, {threads} threads): {rate['float32'] / rate[1000, threads]:.2f}x the "
           f"float64 rate; its damage differs from float64's by the rounding of the stress to float32 (the column); "
           f"the kernel counts float32 as the float64 of the same values, bit for bit (tested)")
+    for block in (100, 1000):
+        for path, through_monitor in (("StreamingRainflow.push", False), ("FatigueMonitor.accept", True)):
+            s, bound = min(serial_fraction(forces, unit, block, fm, through_monitor) for _ in range(repeats))
+            print(f"blocks of {block}, {path}: serial fraction s = {100 * s:.2f} % of one thread's CPU outside the "
+                  f"GIL-free kernels (best of {repeats}): 2 threads at most {bound:.2f}x")
     for block in (100, 1000):
         best = rate[block, threads]
         scaling = best / rate[block, 1]

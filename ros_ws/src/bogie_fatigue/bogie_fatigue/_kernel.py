@@ -286,9 +286,10 @@ def row_events(row, prev, ds, at, marks, ev_at, ev_val, nev):
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def scan_reversals(block, c0, c1, prev_row, dirn, dscr, ev_at, ev_val):
+def scan_reversals(block, c0, c1, prev_row, dirn, dscr, ev_at, ev_val, abs_max):
     """First pass over channels ``c0..c1-1`` of ``block`` (n_samples, n_channels): find the
-    events, check the values.
+    events, check the values, and write their largest magnitude to ``abs_max[0]`` (the
+    fatigue monitor's plausibility rule reads it: no second pass over the block).
 
     The pending point of a channel is always the previous sample (every sample extends,
     repeats or reverses the current excursion), so a reversal at row s is decided from
@@ -311,14 +312,17 @@ def scan_reversals(block, c0, c1, prev_row, dirn, dscr, ev_at, ev_val):
     """
     n, nc = block.shape
     marks = row_marks(TILE_CHANNELS)
+    peak = np.zeros(TILE_CHANNELS, dtype=block.dtype)   # per channel of the tile: no reduction chain
     flat = block.reshape(-1)
     for c in range(c0, c1):
         dscr[c] = dirn[c]
     nev = 0
+    top = 0.0
     for t0 in range(c0, c1, TILE_CHANNELS):
         t1 = min(c1, t0 + TILE_CHANNELS)
         w = t1 - t0
         marks[0][:] = 0
+        peak[:] = 0.0
         ds = dscr[t0:t1]
         for s in range(n):
             if s + PREFETCH_ROWS < n:
@@ -326,9 +330,15 @@ def scan_reversals(block, c0, c1, prev_row, dirn, dscr, ev_at, ev_val):
                 for q in range(0, w, 8):
                     _prefetch(flat, ahead + q)
             prev = prev_row[t0:t1] if s == 0 else block[s - 1, t0:t1]
-            nev = row_events(block[s, t0:t1], prev, ds, (s << 32) + t0, marks, ev_at, ev_val, nev)
+            row = block[s, t0:t1]
+            nev = row_events(row, prev, ds, (s << 32) + t0, marks, ev_at, ev_val, nev)
             if nev < 0:
                 return -1
+            for j in range(w):             # vectorised (the row is finite: checked above)
+                peak[j] = max(peak[j], abs(row[j]))
+        for j in range(w):
+            top = max(top, float(peak[j]))
+    abs_max[0] = top
     return nev
 
 

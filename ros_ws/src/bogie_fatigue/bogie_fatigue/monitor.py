@@ -81,6 +81,13 @@ class Hotspots:
             return False
 
 
+def _samples(data):
+    """Stress samples as an array: float32 kept as it is (the counter reads it as the float64
+    of the same values, bit for bit, from half the bytes), anything else as float64."""
+    data = np.asarray(data)
+    return data if data.dtype == np.float32 else np.asarray(data, dtype=np.float64)
+
+
 def _is_source(data) -> bool:
     """Whether ``data`` is a stress source (``StreamingRainflow.push_source``), not samples."""
     return not isinstance(data, np.ndarray) and hasattr(data, "scan")
@@ -163,42 +170,48 @@ class FatigueMonitor:
         ``hotspots``: a :class:`Hotspots` or (element_ids, points, labels).
         ``data_pa``: row-major samples (n_samples x n_hotspots), flat or 2-D.
         ``stamp_ns``: time of the first sample; ``distance_m``/``speed_m_s`` at the first sample.
+        The values are checked from the largest |stress| that the counting kernel's first pass
+        finds (``StreamingRainflow.push``/``push_source`` with ``check``: on the kernel's
+        threads, no pass of its own), before anything changes, by the same rules.
         """
-        if _is_source(data_pa):
-            return self._accept_source(block, hotspots, data_pa, n_samples, sample_period_s, speed_m_s, distance_m,
-                                       stamp_ns)
-        block, hotspots, data, verdict = self._checked(block, hotspots, data_pa, n_samples, sample_period_s,
-                                                       speed_m_s, distance_m)
-        stream = self.stream or StreamingRainflow(len(hotspots), model=self.model, max_residue=self.max_residue,
-                                                  threads=self.threads)
-        try:
-            stream.push(data)
-        except ResidueOverflowError as exc:
-            self._reject("residue_overflow", f"block {block}: {exc}")
-        self.stream = stream
-        self._counted(verdict, hotspots, data.shape[0], sample_period_s, speed_m_s, stamp_ns)
-        return verdict
-
-    def _accept_source(self, block, hotspots, source, n_samples, sample_period_s, speed_m_s, distance_m, stamp_ns):
-        """:meth:`accept` of a stress source (``StreamingRainflow.push_source``, e.g. a
-        ``bogie_stress.superposed_rainflow.SuperposedStress``): the values are checked from
-        the largest |stress| its scan saw, before anything changes, by the same rules."""
+        source = _is_source(data_pa)
+        data = data_pa if source else _samples(data_pa)
+        n_hotspots = self._width(hotspots, data_pa if source else None)
+        n = int(n_samples)
         checked = []
-        n_hotspots = len(self.hotspots) if self.hotspots is not None else source.shape[1]
+
+        def check(peak):
+            checked.append(self._checked(block, hotspots, data, n_samples, sample_period_s, speed_m_s, distance_m,
+                                         peak))
+
+        if not n_hotspots or n < 0 or (data.shape != (n, n_hotspots) if source else data.size != n * n_hotspots):
+            check(0.0)     # refused (hotspot set, shape) before a scan
+            raise ValueError(f"block {block}: {data.shape} values for {n_samples} samples x {n_hotspots} hotspots")
         stream = self.stream or StreamingRainflow(n_hotspots, model=self.model, max_residue=self.max_residue,
                                                   threads=self.threads)
-        if source.shape != (int(n_samples), stream.n_channels):     # refused (shape, hotspot set) before a scan
-            self._checked(block, hotspots, source, n_samples, sample_period_s, speed_m_s, distance_m, 0.0)
-            raise ValueError(f"block {block}: a source of shape {source.shape} for {stream.n_channels} hotspots")
         try:
-            stream.push_source(source, lambda peak: checked.append(self._checked(
-                block, hotspots, source, n_samples, sample_period_s, speed_m_s, distance_m, peak)))
+            if source:
+                stream.push_source(data, check)
+            else:
+                stream.push(data.reshape(n, n_hotspots), check)
         except ResidueOverflowError as exc:
             self._reject("residue_overflow", f"block {checked[0][0]}: {exc}")
         block, hotspots, _, verdict = checked[0]
         self.stream = stream
-        self._counted(verdict, hotspots, source.shape[0], sample_period_s, speed_m_s, stamp_ns)
+        self._counted(verdict, hotspots, n, sample_period_s, speed_m_s, stamp_ns)
         return verdict
+
+    def _width(self, hotspots, source):
+        """The number of hotspots a block is counted with: the running state's, else the
+        block's own (a source's width, or its hotspots'; None if they cannot be read)."""
+        if self.hotspots is not None:
+            return len(self.hotspots)
+        if source is not None:
+            return source.shape[1]
+        try:
+            return len(hotspots) if isinstance(hotspots, Hotspots) else len(hotspots[0])
+        except (TypeError, IndexError):     # ``_checked`` says what is wrong
+            return None
 
     def accept_blocks(self, blocks) -> int:
         """:meth:`accept` of each block of ``blocks`` in turn (each a tuple of all its arguments:
@@ -263,7 +276,7 @@ class FatigueMonitor:
                                         f"expected the {len(self.hotspots)} of the running state); reset to accept it")
         n = int(n_samples)
         source = _is_source(data_pa)
-        data = None if source else np.asarray(data_pa, dtype=np.float64)
+        data = None if source else _samples(data_pa)
         size = (data_pa.shape[0] * data_pa.shape[1] if data_pa.shape[1] == len(hotspots) else -1) if source \
             else data.size
         if n < 0 or size != n * len(hotspots):
@@ -275,7 +288,8 @@ class FatigueMonitor:
             self._reject("non_finite", f"block {block}: speed/distance not finite")
         if not source:
             data = data.reshape(n, len(hotspots))
-            peak = float(np.abs(data).max()) if data.size else 0.0
+            if peak is None:
+                peak = float(np.abs(data).max()) if data.size else 0.0
         if not (math.isfinite(peak) and peak <= self.max_abs_stress_pa):     # one reduction for a good block
             values = np.asarray(data_pa.array(), dtype=np.float64) if source else data
             if not np.isfinite(values).all():

@@ -23,6 +23,7 @@ Conventions
 * 0 or 1 samples, or a constant signal, give no cycles; 2 distinct samples give one
   half cycle ("half") or one full cycle ("repeated").
 """
+import math
 import time
 
 import numpy as np
@@ -171,22 +172,28 @@ class StreamingRainflow:
         self._records = [[] for _ in range(n_channels)] if self.record_cycles else None
 
     # ------------------------------------------------------------------ input
-    def push(self, block):
+    def push(self, block, check=None):
         """Count the samples of ``block`` (n_samples, n_channels); finite values only.
 
         A block holding a NaN or an infinity raises ValueError and changes nothing.
         float32 blocks are counted as they are (half the bytes to read; every float32 is a
         float64 exactly, so the result is the same bit for bit as for the block converted
         to float64); anything else is converted to float64.
+
+        ``check``: called with the largest |value| of the block (NaN if it holds a NaN or an
+        infinity), found by the counting kernel's first pass (on the shards' threads, no pass
+        of its own over the block), before anything changes; whatever it raises stops the
+        push with nothing changed (the fatigue monitor's input rules).
         """
         block = np.asarray(block)
         block = np.ascontiguousarray(block, dtype=np.float32 if block.dtype == np.float32 else np.float64)
         if block.ndim != 2 or block.shape[1] != self.n_channels:
             raise ValueError(f"block: expected shape (n_samples, {self.n_channels}), got {block.shape}")
         if block.shape[0] == 0:
+            if check is not None:
+                check(0.0)
             return
-        self._check_residue_limit(block)
-        self._feed(block, self.n_samples)
+        self._feed(block, self.n_samples, check, self._check_residue_limit)
         self.n_samples += block.shape[0]
 
     def push_source(self, source, check=None):
@@ -202,29 +209,20 @@ class StreamingRainflow:
         stress of a force block is then never written to memory. The counts are those of
         ``push(source.array())`` bit for bit.
 
-        ``check``: called with the largest |value| of the block (NaN if it holds a NaN or an
-        infinity) once the block has been read and before anything changes; whatever it
-        raises stops the push with nothing changed (the fatigue monitor's input rules).
+        ``check``: as for :meth:`push`.
         """
         n_rows, n_channels = source.shape
         if n_channels != self.n_channels:
             raise ValueError(f"block: expected shape (n_samples, {self.n_channels}), got {source.shape}")
         if n_rows and self._needs_values(n_rows):
-            block = np.ascontiguousarray(source.array(), dtype=np.float64)
-            if check is not None:
-                check(float(np.abs(block).max()))
-            return self.push(block)
+            return self.push(np.ascontiguousarray(source.array(), dtype=np.float64), check)
         if n_rows == 0:
             if check is not None:
                 check(0.0)
             return
         start = self.n_samples == 0
         prev = np.ascontiguousarray(source.first_row(), dtype=np.float64) if start else self._top_v
-        if check is not None and not np.isfinite(prev).all():
-            check(float("nan"))
-        abs_max = self._scan(source, prev, int(start))
-        if check is not None:
-            check(max(abs_max, float(np.abs(prev).max())) if start else abs_max)
+        self._checked_scan(source, prev, int(start), check, source.array)
         self._count_scanned(prev, n_rows - start, self._last_row, 1 if start else self.n_samples, start)
         self.n_samples += n_rows
 
@@ -238,14 +236,16 @@ class StreamingRainflow:
         """The number of threads a push may use (the shards are at most this many)."""
         return self._pool.threads
 
-    def _feed(self, block, first_index):
+    def _feed(self, block, first_index, check=None, limit=None):
         """Count ``block`` whose first row has global index ``first_index``.
 
         Two kernel passes per shard of channels, the shards at once on the pool's threads:
-        ``scan_reversals`` reads the block once (events, finiteness) without changing the
-        state, then, once every shard's scan has passed, ``serve_events`` serves the events (and
-        adds the closed cycles' damage; :meth:`_count_scanned`).
+        ``scan_reversals`` reads the block once (events, finiteness, largest magnitude for
+        ``check``) without changing the state, then, once every shard's scan has passed (and
+        ``check`` and ``limit(block)`` have raised nothing), ``serve_events`` serves the events
+        (and adds the closed cycles' damage; :meth:`_count_scanned`).
         """
+        whole = block
         start = first_index == 0
         prev = block[0] if start else self._top_v
         if not start and block.dtype == np.float32:   # the kernel compares rows of one type
@@ -256,8 +256,22 @@ class StreamingRainflow:
                 block = block.astype(np.float64)
         if start:
             block, first_index = block[1:], 1
-        self._scan(block, prev, int(start))
+        self._checked_scan(block, prev, int(start), check, lambda: whole)
+        if limit is not None:
+            limit(whole)
         self._count_scanned(prev, block.shape[0], block[-1] if block.shape[0] else None, first_index, start)
+
+    def _checked_scan(self, block, prev, first_row, check, values):
+        """:meth:`_scan`, then ``check`` of the largest |value| (with ``prev`` when it is row 0
+        of the caller's block); a NaN or Inf raises ValueError located in ``values()``."""
+        peak = self._scan(block, prev, first_row)
+        if first_row:
+            peak = max(peak, float(np.abs(prev).max())) if np.isfinite(prev).all() else math.nan
+        if check is not None:
+            check(peak)
+        if not math.isfinite(peak):
+            s, c = np.argwhere(~np.isfinite(np.asarray(values())))[0]
+            raise ValueError(f"block: NaN or Inf at sample {s}, channel {c}")
 
     def _count_scanned(self, prev, n_rows, last_row, first_index, start):
         """Second pass of a push whose scan has passed: ``n_rows`` rows from global index
@@ -329,14 +343,8 @@ class StreamingRainflow:
     def _scan(self, block, prev, first_row):
         """Run ``scan_reversals`` on every shard (growing its event buffers as needed), or, for
         a stress source (see :meth:`push_source`), its ``scan`` from its row ``first_row``;
-        returns the largest magnitude a source's scan saw (0.0 for an array).
-
-        An array block or ``prev`` holding a NaN or Inf raises ValueError, with nothing
-        changed (a source reports it as a NaN magnitude); ``first_row`` is the row of the
-        caller's block that ``block`` starts at.
-        """
-        if first_row and not np.isfinite(prev).all():     # else prev is the pending points: finite
-            raise ValueError(f"block: NaN or Inf at sample 0, channel {int(np.flatnonzero(~np.isfinite(prev))[0])}")
+        returns the largest magnitude the scans saw, NaN if a value is NaN or Inf (nothing
+        changed). ``prev``: the row before the rows scanned."""
         source = not isinstance(block, np.ndarray)
 
         def scan(shard):
@@ -346,19 +354,16 @@ class StreamingRainflow:
                                            shard.ev_val, self._last_row, shard.abs_max)
                 else:
                     shard.nev = _kernel.scan_reversals(block, shard.c0, shard.c1, prev, self._dirn, self._dscr,
-                                                       shard.ev_at, shard.ev_val)
+                                                       shard.ev_at, shard.ev_val, shard.abs_max)
                 if shard.nev <= shard.ev_at.size:
                     return
                 shard.ev_at = np.zeros(max(shard.nev, 2 * shard.ev_at.size), dtype=np.int64)
                 shard.ev_val = np.zeros(shard.ev_at.size)
 
         self._pool.run(scan, self._shards, (block.shape[0] - first_row if source else block.shape[0]) * self.n_channels)
-        if source:
-            return float(np.max([np.nan if shard.nev < 0 else shard.abs_max[0] for shard in self._shards]))
         if any(shard.nev < 0 for shard in self._shards):
-            s, c = np.argwhere(~np.isfinite(block))[0]
-            raise ValueError(f"block: NaN or Inf at sample {first_row + s}, channel {c}")
-        return 0.0
+            return math.nan
+        return max(float(shard.abs_max[0]) for shard in self._shards)
 
     def _grow(self, channels, need):
         """Give ``channels`` room for ``need`` points (at least doubling; repacks the pool)."""

@@ -241,3 +241,17 @@ def test_accept_blocks_is_accept_one_by_one(batch, max_residue):
     assert_same_state(one, many)
     assert set(k for k, v in one.rejections.items() if v) >= {"repeat", "non_finite", "implausible", "hotspot_set",
                                                                "jump"}
+
+
+def test_float32_blocks_give_the_damage_of_their_float64_values():
+    # The monitor hands float32 samples to the counter as they are (no float64 copy); every
+    # float32 is a float64 exactly, so the damage is that of the same values in float64.
+    bl = [b.astype(np.float32) for b in blocks(seed=3)]
+    as32, as64 = FatigueMonitor(model()), FatigueMonitor(model())
+    feed(as32, bl)
+    feed(as64, [b.astype(np.float64) for b in bl])
+    np.testing.assert_array_equal(as32.snapshot()["damage_with_residue"], as64.snapshot()["damage_with_residue"])
+    assert np.any(as32.snapshot()["damage_with_residue"] > 0)
+    with pytest.raises(BlockRejected) as exc:
+        as32.accept(len(bl), HS, (bl[0] * np.float32(1e3)).ravel(), 50, 1e-3)
+    assert exc.value.reason == "implausible"

@@ -125,3 +125,38 @@ def test_float32_blocks_count_like_the_same_values_in_float64(threads):
     assert_same_state(as32, as64)
     for c in (0, 36):
         np.testing.assert_array_equal(as32.cycles(c), as64.cycles(c))
+
+
+@pytest.mark.parametrize("dtype", [np.float64, np.float32])
+@pytest.mark.parametrize("threads", [1, 2, 3])
+def test_check_gets_the_blocks_largest_magnitude_before_anything_changes(threads, dtype):
+    # The kernel's first pass finds max |value| on the shards' threads; it must be numpy's,
+    # for the first block (its row 0 is the starting point, not scanned) and the next ones,
+    # and whatever ``check`` raises must leave the counter as it was.
+    rng = np.random.default_rng(21)
+    n_channels = 1101
+    x = (rough(rng, 4 * MIN_ITEMS_PER_THREAD // n_channels, n_channels) - 120e6).astype(dtype)
+    x[0, 700] = -2e9                     # the largest magnitude in the first block's row 0
+    blocks = np.array_split(x, 3)
+    counter = StreamingRainflow(n_channels, model=MODEL, threads=threads)
+    for block in blocks:
+        seen = []
+        counter.push(block, check=seen.append)
+        assert seen == [float(np.abs(block).max())]
+    before = counter.get_state()
+
+    def refuse(peak):
+        raise RuntimeError(f"refused at {peak}")
+
+    with pytest.raises(RuntimeError, match="refused"):
+        counter.push(blocks[1], check=refuse)
+    bad = blocks[1].copy()
+    bad[5, n_channels - 1] = np.nan
+    seen = []
+    with pytest.raises(ValueError, match=f"NaN or Inf at sample 5, channel {n_channels - 1}"):
+        counter.push(bad, check=seen.append)
+    assert len(seen) == 1 and np.isnan(seen[0])
+    after = counter.get_state()
+    assert all(np.array_equal(before[k], after[k]) for k in before)
+    counter.push(blocks[1])
+    assert_same_state(counter, pushed(np.vstack(blocks + [blocks[1]]), 1, 1))
