@@ -30,6 +30,7 @@ import re
 import struct
 import warnings
 import zlib
+from itertools import repeat
 from typing import Any, Iterable, Iterator, NamedTuple
 
 import lz4.frame
@@ -42,6 +43,7 @@ from mcap.records import Channel, Message, Metadata, Schema
 from mcap_ros2.decoder import DecoderFactory
 
 from .cdr import CdrError, decoder_for
+from .cdr_batch import batch_decoder_for
 from .errors import RecordingError, TruncatedBagError
 
 METADATA_FILE = "metadata.yaml"
@@ -123,7 +125,19 @@ def _read(stream, n: int) -> bytes:
     return data
 
 
-def _chunk_records(body: bytes, zstd: zstandard.ZstdDecompressor) -> memoryview:
+def _read_into(stream, n: int, scratch: bytearray) -> memoryview:
+    """The next ``n`` bytes of ``stream`` in ``scratch`` (grown as needed, reused: for a
+    compressed chunk, which is only needed until it is decompressed)."""
+    if len(scratch) < n:
+        scratch.extend(bytes(n - len(scratch)))
+    view = memoryview(scratch)[:n]
+    got = stream.readinto(view)
+    if got != n:
+        raise _Damage(f"ends inside a record ({got} of {n} bytes)")
+    return view
+
+
+def _chunk_records(body: memoryview, zstd: zstandard.ZstdDecompressor) -> memoryview:
     """The records of a Chunk record's body, decompressed and checked against its CRC.
 
     Chunk: message start and end time (u64, u64), uncompressed size (u64), uncompressed
@@ -165,6 +179,17 @@ def iter_raw_records(path: str, strict: bool = False, chunks: bool = True) -> It
     :class:`TruncatedBagError` is raised, else a :class:`RuntimeWarning` names the file.
     ``chunks=False`` skips the chunks unopened (the records outside them only).
     """
+    for buffer, frames in _walk(path, strict, chunks):
+        for opcode, start, size, count, step in frames:
+            for at in range(start, start + count * step, step):
+                yield opcode, buffer[at:at + size]
+
+
+def _walk(path: str, strict: bool, chunks: bool = True) -> Iterator[tuple[memoryview, list]]:
+    """The walk of :func:`iter_raw_records` a buffer at a time: ``(buffer, frames)``, a
+    decompressed chunk (or one record's body outside chunks) and the frames of the wanted
+    records in it (:func:`_frames`), a chunk's frames all found before it is yielded (a
+    chunk is whole or not at all)."""
     if not os.path.isfile(path):
         raise RecordingError(f"{path}: no such MCAP file")
     zstd = zstandard.ZstdDecompressor()     # one per walk: a decompressor is not thread-safe
@@ -179,18 +204,10 @@ def iter_raw_records(path: str, strict: bool = False, chunks: bool = True) -> It
                     raise _Damage("ends before its footer" if not head else "ends inside a record header")
                 opcode, length = _RECORD_HEAD.unpack(head)
                 if opcode == _OP_CHUNK and in_data and chunks:
-                    records = _chunk_records(_read(stream, length), zstd)
-                    end, at, found = len(records), 0, []
-                    while at < end:     # frame the whole chunk before yielding any of it
-                        op, n = _RECORD_HEAD.unpack_from(records, at)
-                        at += 9 + n
-                        if at > end:
-                            raise _Damage("a record runs past the end of its chunk")
-                        if op in _WANTED:
-                            found.append((op, records[at - n:at]))
-                    yield from found
+                    records = _chunk_records(memoryview(_read(stream, length)), zstd)
+                    yield records, _frames(records)
                 elif opcode in _WANTED and in_data:
-                    yield opcode, memoryview(_read(stream, length))
+                    yield memoryview(_read(stream, length)), [(opcode, 0, length, 1, 1)]
                 elif opcode == _OP_FOOTER:
                     _read(stream, length)
                     if stream.read(MAGIC_SIZE) != _MAGIC:
@@ -204,6 +221,40 @@ def iter_raw_records(path: str, strict: bool = False, chunks: bool = True) -> It
             if strict:
                 raise TruncatedBagError(problem + "; run recover() on it") from None
             warnings.warn(problem + "; read up to the last complete chunk", RuntimeWarning, stacklevel=3)
+
+
+# A record's opcode and length and, for a message, its channel id: what a run shares.
+_RUN_KEY = struct.Struct("<BQH")
+_RUN_HEADS = np.dtype({"names": ["op", "length", "channel"], "formats": ["u1", "<u8", "<u2"],
+                       "offsets": [0, 1, 9], "itemsize": _RUN_KEY.size})
+
+
+def _frames(records: memoryview) -> list[tuple[int, int, int, int, int]]:
+    """The wanted records of a decompressed chunk as ``(opcode, start, size, count, step)``:
+    ``count`` records whose bodies of ``size`` bytes start at ``start``, ``start + step``, ...
+
+    Consecutive message records of one channel and one length (a chunk of force blocks)
+    are one frame, found with one numpy comparison over their heads instead of a Python
+    step per record; any other record is a frame of its own (count 1)."""
+    unpack, key = _RECORD_HEAD.unpack_from, _RUN_KEY.unpack_from
+    end, at, found = len(records), 0, []
+    while at < end:
+        op, n = unpack(records, at)
+        step = 9 + n
+        if op == _OP_MESSAGE and n >= _MESSAGE_HEAD.size and at + 2 * step <= end \
+                and key(records, at) == key(records, at + step):
+            heads = np.ndarray(((end - at) // step,), _RUN_HEADS, records, at, (step,))
+            same = (heads["op"] == op) & (heads["length"] == n) & (heads["channel"] == heads["channel"][0])
+            count = len(same) if same.all() else int(np.argmin(same))
+            found.append((op, at + 9, n, count, step))
+            at += count * step
+            continue
+        at += step
+        if op in _WANTED:
+            found.append((op, at - n, n, 1, step))
+    if at > end:
+        raise _Damage("a record runs past the end of its chunk")
+    return found
 
 
 def iter_records(path: str, strict: bool = False) -> Iterator[Schema | Channel | Message]:
@@ -297,13 +348,16 @@ def bag_files(path: str) -> list[str]:
         return [path]
     if not os.path.isdir(path):
         raise RecordingError(f"{path}: no such MCAP file or bag folder")
-    info = bag_information(path)
+    listed = _listed_files(os.path.join(path, METADATA_FILE))
+    info = None if listed is not None else bag_information(path)
     if info is not None:
         try:
-            return [os.path.join(path, p) for p in info["relative_file_paths"]]
+            listed = list(info["relative_file_paths"])
         except (KeyError, TypeError) as exc:
             raise RecordingError(f"{os.path.join(path, METADATA_FILE)}: not a rosbag2 metadata file: "
                                  f"{exc}") from None
+    if listed is not None:
+        return [os.path.join(path, p) for p in listed]
 
     def index(name: str) -> tuple[int, str]:
         match = re.search(r"_(\d+)\.mcap$", name)
@@ -313,6 +367,28 @@ def bag_files(path: str) -> list[str]:
     if not files:
         raise RecordingError(f"{path}: bag folder holds no .mcap file")
     return files
+
+
+# ``relative_file_paths`` as a block sequence of plain ``.mcap`` names (as this recorder and
+# rosbag2 write it), the next line back at the key's indentation or less.
+_FILE_LIST = re.compile(r"^( *)relative_file_paths:[ ]*\n((?:\1 *- [\w.\-/]+\.mcap[ ]*\n)+)(?!\1 +\S| *- )", re.M)
+
+
+def _listed_files(metadata_path: str) -> list[str] | None:
+    """A ``metadata.yaml``'s ``relative_file_paths`` read without a YAML parser (a bag's
+    metadata takes ~1-2 ms to PyYAML even with libyaml: as long as decoding a bag of
+    a minute of force blocks), when they stand in the plain form this recorder and rosbag2
+    write; None for anything else (the file is then parsed as YAML)."""
+    try:
+        with open(metadata_path, encoding="utf-8") as stream:
+            text = stream.read()
+    except (OSError, UnicodeDecodeError):
+        return None
+    match = _FILE_LIST.search(text)
+    if (match is None or text.count("relative_file_paths") != 1
+            or not text.startswith("rosbag2_bagfile_information:")):
+        return None
+    return [line.strip()[2:].strip() for line in match.group(2).splitlines()]
 
 
 def read_messages(path: str, topics: Iterable[str] | None = None, strict: bool = False,
@@ -326,47 +402,126 @@ def read_messages(path: str, topics: Iterable[str] | None = None, strict: bool =
     truncated file is read up to its last complete chunk (see :func:`iter_raw_records`
     for ``strict``). With ``numpy_arrays`` the messages are decoded by
     :mod:`bogie_recording.cdr` (arrays of numbers as read-only numpy views of the chunk
-    they were read from: a message kept keeps its chunk, some hundred kB, alive), else by
-    mcap-ros2-support (Python lists). A channel whose encoding is not CDR with a
-    ``ros2msg`` schema, or a payload that does not fit its schema, raises
-    :class:`RecordingError`.
+    they were read from: a message kept keeps its chunk, some hundred kB, alive), a
+    chunk's messages of one channel and size at once where they share one layout
+    (:mod:`bogie_recording.cdr_batch`), else by mcap-ros2-support (Python lists). A
+    channel whose encoding is not CDR with a ``ros2msg`` schema, or a payload that does
+    not fit its schema, raises :class:`RecordingError`.
     """
     wanted = None if topics is None else set([topics] if isinstance(topics, str) else topics)
-    head, unpack_head = _MESSAGE_HEAD.size, _MESSAGE_HEAD.unpack_from
+    channel_of = _U16.unpack_from
     for file_path in bag_files(path):
         factory = DecoderFactory()  # schema ids are per file
         schemas: dict[int, Schema] = {}
         channels: dict[int, Channel] = {}
-        # channel id -> (topic, decoder, type name), or None: a channel not asked for
-        decoding: dict[int, tuple | None] = {}
-        for opcode, body in iter_raw_records(file_path, strict=strict):
-            if opcode == _OP_MESSAGE:
-                channel_id, sequence, log_time, publish_time = unpack_head(body)
-                entry = decoding.get(channel_id, _UNSEEN)
-                if entry is _UNSEEN:
-                    entry = decoding[channel_id] = _channel_decoding(file_path, channel_id, channels, schemas,
-                                                                     wanted, factory, numpy_arrays)
-                if entry is None:
+        # channel id -> _Channel, or None: a channel not asked for
+        decoding: dict[int, _Channel | None] = {}
+        for buffer, frames in _walk(file_path, strict):
+            pending: list = []      # (channel, start, size) of single wanted messages not yet decoded
+            for opcode, start, size, count, step in frames:
+                if opcode == _OP_MESSAGE:
+                    (channel_id,) = channel_of(buffer, start)
+                    entry = decoding.get(channel_id, _UNSEEN)
+                    if entry is _UNSEEN:
+                        entry = decoding[channel_id] = _channel_decoding(file_path, channel_id, channels, schemas,
+                                                                         wanted, factory, numpy_arrays)
+                    if entry is None:
+                        continue
+                    starts = range(start, start + count * step, step)
+                    run = _batch(buffer, entry, starts, size) if count >= MIN_GROUP and entry.decode_group else None
+                    if run is None:
+                        pending.extend((entry, at, size) for at in starts)
+                        continue
+                    if pending:
+                        yield from _decoded(file_path, buffer, pending)
+                        pending = []
+                    yield from run
                     continue
-                topic, decoder, type_name = entry
-                try:
-                    message = decoder(body[head:])
-                except (CdrError, struct.error, ValueError, TypeError) as exc:
-                    raise RecordingError(f"{file_path}: {topic}: message {sequence} does not decode: "
-                                         f"{exc}") from None
-                yield RecordedMessage(topic, log_time, publish_time, message, type_name)
-            elif opcode == _OP_SCHEMA:
-                schema = _parse(opcode, body)
-                schemas[schema.id] = schema
-            elif opcode == _OP_CHANNEL:
-                channel = _parse(opcode, body)
-                channels[channel.id] = channel
-                decoding.pop(channel.id, None)
+                if pending:
+                    yield from _decoded(file_path, buffer, pending)
+                    pending = []
+                if opcode == _OP_SCHEMA:
+                    schema = _parse(opcode, buffer[start:start + size])
+                    schemas[schema.id] = schema
+                elif opcode == _OP_CHANNEL:
+                    channel = _parse(opcode, buffer[start:start + size])
+                    channels[channel.id] = channel
+                    decoding.pop(channel.id, None)
+            if pending:
+                yield from _decoded(file_path, buffer, pending)
+
+
+class _Channel(NamedTuple):
+    """How a wanted channel's messages are decoded: one at a time, and (numpy path) a group
+    of one size at once (None: never)."""
+
+    topic: str
+    type_name: str
+    decode: Any
+    decode_group: Any
+
+
+#: Fewer messages of one channel and size in a chunk than this are decoded one by one.
+MIN_GROUP = 4
+_U16 = struct.Struct("<H")
+# The fixed part of a message record's body (_MESSAGE_HEAD) as a numpy record.
+_MESSAGE_HEADS = np.dtype({"names": ["log_time", "publish_time"], "formats": ["<u8", "<u8"],
+                           "offsets": [6, 14], "itemsize": _MESSAGE_HEAD.size})
+_TIMES = struct.Struct("<6xQQ")
+
+
+def _batch(buffer: memoryview, entry: _Channel, starts: Iterable[int], size: int) -> list[RecordedMessage] | None:
+    """The messages of one channel whose records (of ``size`` bytes) start at ``starts`` in
+    ``buffer``, decoded at once (:mod:`bogie_recording.cdr_batch`), or None when they do
+    not share one layout."""
+    head = _MESSAGE_HEAD.size
+    if isinstance(starts, range):
+        payloads = range(starts.start + head, starts.stop + head, starts.step)
+    else:
+        payloads = [at + head for at in starts]
+    messages = entry.decode_group(buffer, payloads, size - head)
+    if messages is None:
+        return None
+    if isinstance(starts, range):
+        heads = np.ndarray((len(starts),), _MESSAGE_HEADS, np.frombuffer(buffer, np.uint8), starts.start,
+                           (starts.step,))
+        log_times, publish_times = heads["log_time"].tolist(), heads["publish_time"].tolist()
+    else:
+        log_times, publish_times = zip(*(_TIMES.unpack_from(buffer, at) for at in starts))
+    n = len(messages)
+    return list(map(RecordedMessage, repeat(entry.topic, n), log_times, publish_times, messages,
+                    repeat(entry.type_name, n)))
+
+
+def _decoded(file_path: str, buffer: memoryview, pending: list) -> Iterator[RecordedMessage]:
+    """The messages of ``pending`` (``(channel, start, size)`` of message records of one
+    buffer), in their order: a channel's messages of one size at once where :func:`_batch`
+    can (several of them, topics interleaved in a chunk), the others one by one."""
+    groups: dict[tuple, list[int]] = {}
+    for index, (entry, start, size) in enumerate(pending):
+        if entry.decode_group is not None:
+            groups.setdefault((entry, size), []).append(index)
+    decoded: list = [None] * len(pending)
+    for (entry, size), members in groups.items():
+        if len(members) >= MIN_GROUP:
+            for index, recorded in zip(members, _batch(buffer, entry, [pending[i][1] for i in members], size) or ()):
+                decoded[index] = recorded
+    head = _MESSAGE_HEAD.size
+    for (entry, start, size), recorded in zip(pending, decoded):
+        if recorded is None:
+            sequence, log_time, publish_time = _MESSAGE_HEAD.unpack_from(buffer, start)[1:]
+            try:
+                message = entry.decode(buffer[start + head:start + size])
+            except (CdrError, struct.error, ValueError, TypeError) as exc:
+                raise RecordingError(f"{file_path}: {entry.topic}: message {sequence} does not decode: "
+                                     f"{exc}") from None
+            recorded = RecordedMessage(entry.topic, log_time, publish_time, message, entry.type_name)
+        yield recorded
 
 
 def _channel_decoding(file_path: str, channel_id: int, channels: dict, schemas: dict, wanted, factory,
-                      numpy_arrays: bool) -> tuple | None:
-    """(topic, decoding function, type name) of a channel, or None when its topic is not wanted."""
+                      numpy_arrays: bool) -> _Channel | None:
+    """How a channel's messages are decoded, or None when its topic is not wanted."""
     channel = channels.get(channel_id)
     if channel is None:
         raise RecordingError(f"{file_path}: message on channel {channel_id} before its channel record")
@@ -377,12 +532,14 @@ def _channel_decoding(file_path: str, channel_id: int, channels: dict, schemas: 
         raise RecordingError(f"{file_path}: topic {channel.topic} is not CDR with a ros2msg schema")
     if numpy_arrays:
         try:
-            decoder = decoder_for(schema.data.decode("utf-8"), schema.name)
+            definition = schema.data.decode("utf-8")
+            decoder = decoder_for(definition, schema.name)
+            group = batch_decoder_for(definition, schema.name)
         except (CdrError, UnicodeDecodeError) as exc:
             raise RecordingError(f"{file_path}: topic {channel.topic}: schema {schema.name}: {exc}") from None
-    else:
-        decode_bytes = factory.decoder_for(channel.message_encoding, schema)
+        return _Channel(channel.topic, schema.name, decoder, group if group.batchable else None)
+    decode_bytes = factory.decoder_for(channel.message_encoding, schema)
 
-        def decoder(data: memoryview):
-            return decode_bytes(bytes(data))
-    return channel.topic, decoder, schema.name
+    def decoder(data: memoryview):
+        return decode_bytes(bytes(data))
+    return _Channel(channel.topic, schema.name, decoder, None)

@@ -22,12 +22,11 @@ from __future__ import annotations
 import functools
 import keyword
 import struct
-from types import SimpleNamespace
 from typing import Callable
 
 import numpy as np
 
-_ENCAPSULATION = 4
+ENCAPSULATION = 4
 # name: (struct format, numpy dtype code, size)
 _PRIMITIVES = {
     "bool": ("?", "?", 1), "byte": ("B", "u1", 1), "char": ("B", "u1", 1), "uint8": ("B", "u1", 1),
@@ -35,7 +34,8 @@ _PRIMITIVES = {
     "uint32": ("I", "u4", 4), "int64": ("q", "i8", 8), "uint64": ("Q", "u8", 8), "float32": ("f", "f4", 4),
     "float64": ("d", "f8", 8),
 }
-_BYTE_ORDER = {0: ">", 1: "<"}
+#: Encapsulation byte 1 (the byte order) -> struct / numpy byte order.
+BYTE_ORDERS = {0: ">", 1: "<"}
 SEPARATOR = "=" * 80
 
 
@@ -43,11 +43,36 @@ class CdrError(ValueError):
     """A definition that cannot be parsed, or a payload that does not fit its definition."""
 
 
-class Message(SimpleNamespace):
-    """A decoded message: its fields as attributes (``repr`` lists them)."""
+class Message:
+    """A decoded message: its fields as attributes (``repr`` lists them, ``==`` compares them).
+
+    A plain class, built by :func:`message_maker`'s functions (an instance and one
+    attribute set per field: about half the time of a ``SimpleNamespace(**fields)``, which
+    counts at thousands of messages per second)."""
+
+    def __init__(self, **fields):
+        self.__dict__.update(fields)
 
     def __repr__(self) -> str:
         return f"Message({', '.join(f'{k}={v!r}' for k, v in self.__dict__.items())})"
+
+    def __eq__(self, other) -> bool:
+        return type(other) is type(self) and vars(self) == vars(other)
+
+    __hash__ = None
+
+
+@functools.lru_cache(maxsize=256)
+def message_maker(field_names: tuple[str, ...]) -> Callable[..., Message]:
+    """A function ``make(v0, v1, ...)`` returning a :class:`Message` with these fields (in
+    this order) set to its arguments."""
+    values = [f"v{i}" for i in range(len(field_names))]
+    sets = [f"    m.__dict__[{name!r}] = {value}" if keyword.iskeyword(name) else f"    m.{name} = {value}"
+            for name, value in zip(field_names, values)]
+    text = "\n".join([f"def make({', '.join(values)}):", "    m = new(Message)", *sets, "    return m"])
+    names = {"new": object.__new__, "Message": Message}
+    exec(compile(text, "<message maker>", "exec"), names)   # noqa: S102 (source built above)
+    return names["make"]
 
 
 def parse_definition(text: str, type_name: str) -> dict[str, list[tuple[str, str]]]:
@@ -112,6 +137,14 @@ def _compile(type_name: str, sections: dict, order: str, seen=()) -> list:
             sub = _resolve(base, package, sections)
             plan.append((field_name, "msg", _compile(sub, sections, order, seen + (type_name,)), length))
     return plan
+
+
+def definition_plan(definition: str, type_name: str, order: str) -> list:
+    """The decoding plan of ``type_name`` from its complete definition, for byte order
+    ``order``: per field ``(name, kind, spec, length)``, kind ``prim`` (spec: struct,
+    numpy dtype, size), ``string`` or ``msg`` (spec: the nested type's plan); length None
+    for a scalar, -1 for a sequence, n for a fixed array."""
+    return _compile(_short(type_name), parse_definition(definition, type_name), order)
 
 
 class _Source:
@@ -243,9 +276,8 @@ class _Source:
                 self.emit(indent + 1, f"{value}.append({item})")
                 self.unknown()
             fields.append((name, value))
-        if any(keyword.iskeyword(name) for name, _ in fields):
-            return f"Message(**{{{', '.join(f'{name!r}: {value}' for name, value in fields)}}})"
-        return f"Message({', '.join(f'{name}={value}' for name, value in fields)})"
+        make = self.const(message_maker(tuple(name for name, _ in fields)))
+        return f"{make}({', '.join(value for _, value in fields)})"
 
     def function(self, plan: list):
         """The function ``decode(data) -> Message`` of a root message's plan."""
@@ -268,12 +300,11 @@ def decoder_for(definition: str, type_name: str) -> Callable[[bytes], Message]:
     microseconds, where walking the plan field by field took several times that. Made
     once per (definition, type) in a process (the files of a bag, the bags of a fleet
     share it)."""
-    sections = parse_definition(definition, type_name)
-    decoders = {byte: _Source(order).function(_compile(_short(type_name), sections, order))
-                for byte, order in _BYTE_ORDER.items()}
+    decoders = {byte: _Source(order).function(definition_plan(definition, type_name, order))
+                for byte, order in BYTE_ORDERS.items()}
 
     def decode(data) -> Message:
-        if len(data) < _ENCAPSULATION or data[0] != 0 or data[1] not in decoders:
+        if len(data) < ENCAPSULATION or data[0] != 0 or data[1] not in decoders:
             raise CdrError(f"{type_name}: not a plain CDR payload (encapsulation {bytes(data[:2]).hex() or 'none'})")
         try:
             return decoders[data[1]](data)

@@ -1,0 +1,177 @@
+"""Decode many CDR payloads of one type and one size at once, as numpy strided views.
+
+The messages of one channel in one chunk usually have one size (force blocks of one rate
+and block length, stress blocks of one table), and then, nearly always, one layout: CDR
+puts every field at an offset fixed by the lengths of the strings and sequences before it
+(:mod:`bogie_recording.cdr`). :func:`batch_decoder_for` walks the first payload of such a
+group to find those offsets, checks with one numpy comparison that every payload of the
+group has the same encapsulation, the same lengths and the same strings (the run's
+identity, channel names: constant within a run), and then reads each scalar field of the
+whole group as one strided column and each array field as one ``(n_messages, n)`` strided
+view of the chunk, whose rows become the messages' arrays. A group that does not pass the
+check is not decoded here (``None``): the reader decodes it message by message with
+:func:`bogie_recording.cdr.decoder_for`, so the result is the same either way, only
+slower. Types holding sequences or arrays of nested messages (diagnostics) have a layout
+that varies per message and are always decoded message by message.
+"""
+from __future__ import annotations
+
+import functools
+from itertools import repeat
+from typing import Any, Callable
+
+import numpy as np
+
+from .cdr import BYTE_ORDERS, ENCAPSULATION, CdrError, definition_plan, message_maker
+
+
+class _Node:
+    """One message type of a batched plan: its fields and the function building one message
+    from one value per field (:func:`bogie_recording.cdr.message_maker`; a string array's
+    constant tuple becomes a list per message)."""
+
+    def __init__(self, plan: list):
+        self.fields = [(name, kind, _Node(spec) if kind == "msg" else spec, length)
+                       for name, kind, spec, length in plan]
+        self.make = message_maker(tuple(name for name, *_ in plan))
+
+
+def _batchable(plan: list) -> bool:
+    """Whether every message of the type has one layout given its lengths: no sequence or
+    array of nested messages."""
+    return all(kind != "msg" or (length is None and _batchable(spec)) for _, kind, spec, length in plan)
+
+
+class _Layout:
+    """Where the fields of one payload are: the byte ranges every payload of the group must
+    share (encapsulation, lengths, strings) and, per field, its offset."""
+
+    def __init__(self, data: memoryview, order: str):
+        self.data, self.order, self.end = data, order, len(data)
+        self.shared: list[tuple[int, int]] = [(0, 2)]
+        self.u32 = np.dtype(order + "u4")
+
+    def count(self, pos: int) -> tuple[int, int]:
+        """(uint32 at ``pos`` aligned to 4, position after it); the 4 bytes must be shared."""
+        pos += (4 - pos) % 4
+        if pos + 4 > self.end:
+            raise CdrError("cut short")
+        self.shared.append((pos, pos + 4))
+        return int(np.frombuffer(self.data, self.u32, 1, pos)[0]), pos + 4
+
+    def string(self, pos: int) -> tuple[str, int]:
+        n, pos = self.count(pos)
+        if n > self.end - pos:
+            raise CdrError("cut short")
+        self.shared.append((pos, pos + n))
+        return (str(self.data[pos:pos + n - 1], "utf-8") if n else ""), pos + n
+
+    def walk(self, node: _Node, pos: int) -> tuple[list, int]:
+        """([(kind, where), ...] per field of ``node`` at ``pos``, position after it)."""
+        fields = []
+        for _, kind, spec, length in node.fields:
+            if kind == "prim":
+                _, dtype, size = spec
+                if length is None:
+                    pos += (4 - pos) % size
+                    if pos + size > self.end:
+                        raise CdrError("cut short")
+                    fields.append(("scalar", (pos, dtype)))
+                    pos += size
+                    continue
+                n, pos = self.count(pos) if length < 0 else (length, pos)
+                if n and size > 1:
+                    pos += (4 - pos) % size
+                if n * size > self.end - pos:
+                    raise CdrError("cut short")
+                fields.append(("array", (pos, dtype, n)))
+                pos += n * size
+            elif kind == "string" and length is None:
+                value, pos = self.string(pos)
+                fields.append(("constant", value))
+            elif kind == "string":
+                n, pos = self.count(pos) if length < 0 else (length, pos)
+                values = []
+                for _ in range(n):
+                    value, pos = self.string(pos)
+                    values.append(value)
+                fields.append(("constant", tuple(values)))
+            else:
+                sub, pos = self.walk(spec, pos)
+                fields.append(("msg", (spec, sub)))
+        return fields, pos
+
+
+def _messages(node: _Node, fields: list, rows: np.ndarray) -> list:
+    """The messages of ``rows`` (n payloads x size bytes, a view of the chunk) for ``node``."""
+    n = rows.shape[0]
+    columns = []
+    for kind, where in fields:
+        if kind == "scalar":
+            pos, dtype = where
+            columns.append(np.ascontiguousarray(rows[:, pos:pos + dtype.itemsize]).view(dtype)[:, 0].tolist())
+        elif kind == "array":
+            pos, dtype, count = where
+            columns.append(list(rows[:, pos:pos + count * dtype.itemsize].view(dtype)))
+        elif kind == "constant" and isinstance(where, tuple):
+            columns.append([list(where) for _ in range(n)])
+        elif kind == "constant":
+            columns.append(repeat(where, n))
+        else:
+            columns.append(_messages(where[0], where[1], rows))
+    return list(map(node.make, *columns))
+
+
+class BatchDecoder:
+    """Decodes a group of payloads of one type and size (see the module's docstring)."""
+
+    def __init__(self, definition: str, type_name: str):
+        plans = {byte: definition_plan(definition, type_name, order) for byte, order in BYTE_ORDERS.items()}
+        self.batchable = _batchable(plans[1])
+        self.roots = {byte: (_Node(plan), BYTE_ORDERS[byte]) for byte, plan in plans.items()} if self.batchable else {}
+        # (byte order, payload size) -> (shared byte offsets, their bytes, fields): the last layout seen
+        self._layouts: dict[tuple[str, int], tuple] = {}
+
+    def __call__(self, chunk: memoryview, starts, size: int) -> list | None:
+        """The messages of the payloads of ``size`` bytes at ``starts`` (a list, or a
+        ``range`` for evenly spaced ones) in ``chunk``, or None when they do not share one
+        layout (decode them one by one).
+
+        The layout last found for this size is tried first (the next chunk of a run has
+        the same one): then a group costs one comparison of its shared bytes."""
+        first = starts[0]
+        if not self.batchable or size < ENCAPSULATION or chunk[first] != 0 or chunk[first + 1] not in self.roots:
+            return None
+        node, order = self.roots[chunk[first + 1]]
+        rows = _rows(chunk, starts, size)
+        known = self._layouts.get((order, size))
+        if known is None or not (rows[0, known[0]] == known[1]).all():
+            layout = _Layout(chunk[first:first + size], order)
+            try:
+                fields, _ = layout.walk(node, ENCAPSULATION)
+            except (CdrError, UnicodeDecodeError):
+                return None
+            shared = np.concatenate([np.arange(a, b) for a, b in layout.shared])
+            known = self._layouts[(order, size)] = (shared, rows[0, shared].copy(), fields)
+        shared, expected, fields = known
+        if not (rows[:, shared] == expected).all():
+            return None
+        return _messages(node, fields, rows)
+
+
+def _rows(chunk: memoryview, starts, size: int) -> np.ndarray:
+    """The payloads as a read-only ``(n, size)`` uint8 array: a strided view of the chunk when
+    they are evenly spaced (``starts`` a ``range``: consecutive records of one channel),
+    else a copy."""
+    if isinstance(starts, range) and starts.step >= size:
+        # over a numpy array, not the memoryview: numpy's views of an array whose base is a
+        # read-only foreign buffer cost ~10x more (its writeability is asked of the buffer)
+        return np.ndarray((len(starts), size), np.uint8, np.frombuffer(chunk, np.uint8), starts.start,
+                          (starts.step, 1))
+    return np.frombuffer(b"".join([chunk[at:at + size] for at in starts]), np.uint8).reshape(len(starts), size)
+
+
+@functools.lru_cache(maxsize=64)
+def batch_decoder_for(definition: str, type_name: str) -> Callable[[memoryview, Any, int], list | None]:
+    """The :class:`BatchDecoder` of a type (made once per definition and type in a process)."""
+    return BatchDecoder(definition, type_name)
