@@ -8,6 +8,7 @@ MCAP files themselves are complete without it.
 """
 from __future__ import annotations
 
+import contextlib
 import os
 from dataclasses import dataclass, field
 
@@ -121,10 +122,16 @@ def rosbag2_record(files: list[FileSummary], topics: list[TopicInfo], compressio
 
 def write_metadata(bag_dir: str, files: list[FileSummary], topics: list[TopicInfo],
                    compression: str, custom_data: dict | None = None) -> None:
-    """Write ``bag_dir/metadata.yaml`` atomically (a kill never leaves half a file)."""
+    """Write ``bag_dir/metadata.yaml`` atomically (a kill never leaves half a file); a write
+    that fails (a full disk) leaves the previous file and no ``metadata.yaml.tmp``."""
     path = os.path.join(bag_dir, METADATA_FILE)
     tmp = path + ".tmp"
-    with open(tmp, "w", encoding="utf-8") as stream:
-        yaml.safe_dump(metadata_document(files, topics, compression, custom_data), stream,
-                       sort_keys=False, default_flow_style=False)
-    os.replace(tmp, path)
+    try:
+        with open(tmp, "w", encoding="utf-8") as stream:
+            yaml.safe_dump(metadata_document(files, topics, compression, custom_data), stream,
+                           sort_keys=False, default_flow_style=False)
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.remove(tmp)
+        raise

@@ -359,6 +359,9 @@ def test_a_full_disk_drops_counts_and_records_again_when_space_returns(tiny_tmpf
     assert not all(results) and status.failure and "No space left" in status.failure
     assert status.messages_dropped == results.count(False) > 0 and status.failures == 1
     assert not writer.retry()                                    # still full
+    # the metadata writes that failed left the last good metadata.yaml and no metadata.yaml.tmp
+    assert sorted(p.name for p in (disk / "run").iterdir()) == ["metadata.yaml", "run_0.mcap"]
+    assert yaml.safe_load((disk / "run" / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
     filler.unlink()
     assert writer.retry() and not writer.status.failure           # space is back
     for i in range(200, 210):
