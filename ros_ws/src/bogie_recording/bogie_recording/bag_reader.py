@@ -23,6 +23,7 @@ completed chunk comes back (``bogie bag recover`` rewrites such a file whole).
 """
 from __future__ import annotations
 
+import functools
 import glob
 import io
 import os
@@ -468,6 +469,8 @@ _U16 = struct.Struct("<H")
 _MESSAGE_HEADS = np.dtype({"names": ["log_time", "publish_time"], "formats": ["<u8", "<u8"],
                            "offsets": [6, 14], "itemsize": _MESSAGE_HEAD.size})
 _TIMES = struct.Struct("<6xQQ")
+# RecordedMessage of a tuple of its fields, without a Python call (its __new__ is Python code).
+_RECORDED = functools.partial(tuple.__new__, RecordedMessage)
 
 
 def _batch(buffer: memoryview, entry: _Channel, starts: Iterable[int], size: int) -> list[RecordedMessage] | None:
@@ -489,8 +492,8 @@ def _batch(buffer: memoryview, entry: _Channel, starts: Iterable[int], size: int
     else:
         log_times, publish_times = zip(*(_TIMES.unpack_from(buffer, at) for at in starts))
     n = len(messages)
-    return list(map(RecordedMessage, repeat(entry.topic, n), log_times, publish_times, messages,
-                    repeat(entry.type_name, n)))
+    return list(map(_RECORDED, zip(repeat(entry.topic, n), log_times, publish_times, messages,
+                                   repeat(entry.type_name, n))))
 
 
 def _decoded(file_path: str, buffer: memoryview, pending: list) -> Iterator[RecordedMessage]:

@@ -46,9 +46,10 @@ class CdrError(ValueError):
 class Message:
     """A decoded message: its fields as attributes (``repr`` lists them, ``==`` compares them).
 
-    A plain class, built by :func:`message_maker`'s functions (an instance and one
-    attribute set per field: about half the time of a ``SimpleNamespace(**fields)``, which
-    counts at thousands of messages per second)."""
+    Built by :func:`message_maker`'s functions, each making instances of its own subclass
+    (one per set of field names): an instance and one attribute set per field, with the
+    keys shared by every instance of the subclass, takes about a third of the time of a
+    ``SimpleNamespace(**fields)``, which counts at thousands of messages per second."""
 
     def __init__(self, **fields):
         self.__dict__.update(fields)
@@ -57,9 +58,12 @@ class Message:
         return f"Message({', '.join(f'{k}={v!r}' for k, v in self.__dict__.items())})"
 
     def __eq__(self, other) -> bool:
-        return type(other) is type(self) and vars(self) == vars(other)
+        return isinstance(other, Message) and vars(self) == vars(other)
 
     __hash__ = None
+
+    def __reduce__(self):
+        return _remade, (tuple(vars(self)), tuple(vars(self).values()))
 
 
 @functools.lru_cache(maxsize=256)
@@ -69,10 +73,15 @@ def message_maker(field_names: tuple[str, ...]) -> Callable[..., Message]:
     values = [f"v{i}" for i in range(len(field_names))]
     sets = [f"    m.__dict__[{name!r}] = {value}" if keyword.iskeyword(name) else f"    m.{name} = {value}"
             for name, value in zip(field_names, values)]
-    text = "\n".join([f"def make({', '.join(values)}):", "    m = new(Message)", *sets, "    return m"])
-    names = {"new": object.__new__, "Message": Message}
+    text = "\n".join([f"def make({', '.join(values)}):", "    m = new(Kind)", *sets, "    return m"])
+    names = {"new": object.__new__, "Kind": type("Message", (Message,), {})}
     exec(compile(text, "<message maker>", "exec"), names)   # noqa: S102 (source built above)
     return names["make"]
+
+
+def _remade(field_names: tuple[str, ...], values: tuple) -> Message:
+    """A pickled :class:`Message` made again."""
+    return message_maker(field_names)(*values)
 
 
 def parse_definition(text: str, type_name: str) -> dict[str, list[tuple[str, str]]]:
