@@ -99,12 +99,18 @@ def ours(forces, unit, block, fm, threads, dtype=np.float64):
 class KernelClock:
     """CPU time spent inside the compiled kernels of a push (they hold no GIL), per thread:
     wraps ``_kernel.scan_reversals`` and ``_kernel.serve_events`` (the module attributes the
-    counter calls) while the ``with`` block runs."""
+    counter calls) while the ``with`` block runs. ``calls`` counts the wrapped calls and
+    ``clock_s`` is the CPU cost of one reading of the clock (a system call on some VMs):
+    each call's two readings put about one reading's cost inside and one outside."""
 
     KERNELS = ("scan_reversals", "serve_events")
 
     def __enter__(self):
-        self.seconds = {}
+        self.seconds, self.calls = {}, 0
+        t = time.thread_time()
+        for _ in range(1000):
+            time.thread_time()
+        self.clock_s = (time.thread_time() - t) / 1000
         self._saved = {name: getattr(_kernel, name) for name in self.KERNELS}
         for name, fn in self._saved.items():
             setattr(_kernel, name, self._timed(fn))
@@ -116,6 +122,7 @@ class KernelClock:
             out = fn(*args)
             key = threading.get_ident()
             self.seconds[key] = self.seconds.get(key, 0.0) + time.thread_time() - t
+            self.calls += 1
             return out
         return timed
 
@@ -147,7 +154,9 @@ def serial_fraction(forces, unit, block, fm, through_monitor):
                     counter.push(part)
                 cpu += time.thread_time() - t
                 seq += 1
-    s = max(0.0, 1.0 - sum(clock.seconds.values()) / cpu)
+    kernels = sum(clock.seconds.values()) - clock.calls * clock.clock_s
+    outside = cpu - sum(clock.seconds.values()) - clock.calls * clock.clock_s
+    s = max(0.0, outside / (outside + kernels))
     return s, 1.0 / (s + (1.0 - s) / 2.0)
 
 

@@ -16,6 +16,10 @@ machine busy with other work (a worker waiting for a core) the call costs at mos
 what one thread would, never the scheduler's delay. Small jobs (less than
 ``MIN_ITEMS_PER_THREAD`` channel-samples per shard) run the shards one after the other in
 the calling thread: a hand-over to a worker costs tens of microseconds.
+``run_phases`` runs two functions on every shard, the second once the first is done on all
+(a kernel that checks a block, then one that changes state), in one hand-over per shard.
+``channel_array`` gives per-channel arrays that start at a cache line, so shards whose
+bounds are multiples of ``ALIGN_CHANNELS`` never write the same line (false sharing).
 """
 from __future__ import annotations
 
@@ -24,8 +28,12 @@ import threading
 from concurrent.futures import ThreadPoolExecutor
 from typing import Callable, Sequence
 
+import numpy as np
+
+#: Bytes of a cache line (x86-64 and most ARM cores).
+CACHE_LINE_BYTES = 64
 #: Shard bounds are multiples of this many channels (64 bytes of float64): no two threads
-#: write the same cache line of a per-channel array.
+#: write the same cache line of a per-channel array that starts at a line (``channel_array``).
 ALIGN_CHANNELS = 8
 #: Channel-samples per shard below which the shards run in the calling thread, one after
 #: the other (about 0.7 ms of rainflow kernel time, 1.2 ms of stress superposition, on one
@@ -63,6 +71,20 @@ def shard_bounds(n_channels: int, n_shards: int) -> list[tuple[int, int]]:
     n = max(1, min(n_shards, units))
     bounds = [min(n_channels, ALIGN_CHANNELS * (units * k // n)) for k in range(n + 1)]
     return [(a, b) for a, b in zip(bounds[:-1], bounds[1:]) if b > a]
+
+
+def channel_array(n_channels: int, fill=0, dtype=np.float64) -> np.ndarray:
+    """A 1-D array of ``n_channels`` items of ``dtype`` (8 bytes or less) set to ``fill``,
+    whose item 0 starts a cache line: numpy's allocator aligns to 16 bytes only, so the line
+    at a shard bound would otherwise hold the last channels of one shard and the first of
+    the next, written by two threads (the rainflow scan writes every channel's direction
+    at every sample)."""
+    itemsize = np.dtype(dtype).itemsize
+    raw = np.empty(n_channels * itemsize + CACHE_LINE_BYTES, dtype=np.uint8)
+    start = -raw.ctypes.data % CACHE_LINE_BYTES
+    out = raw[start:start + n_channels * itemsize].view(dtype)
+    out[:] = fill
+    return out
 
 
 def _executor(workers: int) -> ThreadPoolExecutor:
@@ -106,3 +128,77 @@ class ChannelPool:
         if error is not None:
             raise error
         return results
+
+    def run_phases(self, first: Callable, second: Callable, items: Sequence, work: int,
+                   between: Callable = lambda: None) -> None:
+        """``first(item)`` for every item, then ``between()`` in the calling thread, then
+        ``second(item)`` for every item; nothing of the second phase runs if a ``first`` or
+        ``between`` raised (the first error is re-raised once every thread is done).
+
+        On threads (the rule of :meth:`run`), each item's two calls go to a worker in one
+        hand-over, the worker waiting between them for the calling thread's go (one wake-up
+        per item instead of two calls of :meth:`run`); an item no worker has started when
+        the calling thread is done with its own first call is run by the calling thread.
+        """
+        if self.threads < 2 or len(items) < 2 or work < MIN_ITEMS_PER_THREAD * len(items):
+            for item in items:
+                first(item)
+            between()
+            for item in items:
+                second(item)
+            return
+        gate = threading.Condition()
+        state = {"firsts": 0, "go": None, "errors": []}
+
+        def both(item):
+            try:
+                first(item)
+            except BaseException as exc:   # noqa: BLE001 - the calling thread re-raises it
+                state["errors"].append(exc)
+            with gate:
+                state["firsts"] += 1
+                gate.notify_all()
+                gate.wait_for(lambda: state["go"] is not None)
+            if state["go"]:
+                second(item)
+
+        futures = [_executor(self.threads - 1).submit(both, item) for item in items[1:]]
+        mine, running, error = [items[0]], [], None
+        try:
+            first(items[0])
+        except BaseException as exc:   # noqa: BLE001
+            error = exc
+        for item, future in zip(items[1:], futures):
+            if not future.cancel():
+                running.append(future)
+                continue
+            mine.append(item)
+            try:
+                if error is None:
+                    first(item)
+            except BaseException as exc:   # noqa: BLE001
+                error = exc
+        try:
+            with gate:
+                gate.wait_for(lambda: state["firsts"] == len(running))
+            error = error or (state["errors"][0] if state["errors"] else None)
+            if error is None:
+                between()
+        except BaseException as exc:   # noqa: BLE001
+            error = error or exc
+        finally:
+            with gate:
+                state["go"] = error is None
+                gate.notify_all()
+        for item in mine if error is None else ():
+            try:
+                second(item)
+            except BaseException as exc:   # noqa: BLE001
+                error = error or exc
+        for future in running:
+            try:
+                future.result()
+            except BaseException as exc:   # noqa: BLE001
+                error = error or exc
+        if error is not None:
+            raise error

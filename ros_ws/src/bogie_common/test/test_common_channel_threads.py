@@ -75,3 +75,77 @@ def test_shards_no_worker_started_are_run_by_the_calling_thread():
         release.set()
         for blocker in blockers:
             blocker.result()
+
+
+@pytest.mark.parametrize("busy_workers", [0, 1, 2])
+def test_run_phases_runs_every_second_call_after_every_first_and_between(busy_workers):
+    # On 3 threads at once (or fewer: workers busy elsewhere hand their items back to the
+    # calling thread), each item's first call, then between() once, then each second call.
+    from bogie_common.channel_threads import _executor
+
+    release = threading.Event()
+    blockers = [_executor(2).submit(release.wait, 10.0) for _ in range(busy_workers)]
+    try:
+        pool = ChannelPool(3)
+        items = pool.shards(100)
+        log, lock = [], threading.Lock()
+        together = threading.Barrier(3, timeout=10.0)     # no busy worker: the three run at once
+
+        def note(what):
+            def call(item=None):
+                if what == "first" and not busy_workers:
+                    together.wait()
+                with lock:
+                    log.append((what, item, threading.get_ident()))
+            return call
+
+        pool.run_phases(note("first"), note("second"), items, MIN_ITEMS_PER_THREAD * len(items), note("between"))
+        kinds = [what for what, _, _ in log]
+        assert kinds == ["first"] * 3 + ["between"] + ["second"] * 3
+        assert sorted(item for what, item, _ in log if what == "second") == sorted(items)
+        assert log[3][2] == threading.get_ident()             # between() on the calling thread
+        for item in items:                                      # an item's two calls on one thread
+            assert len({t for what, i, t in log if i == item}) == 1
+        if not busy_workers:
+            assert len({t for _, _, t in log}) == 3
+    finally:
+        release.set()
+        for blocker in blockers:
+            blocker.result()
+
+
+@pytest.mark.parametrize("failing", ["first of a worker's item", "first of the caller's item", "between"])
+def test_run_phases_runs_no_second_call_after_an_error(failing):
+    pool = ChannelPool(3)
+    items = pool.shards(100)
+    seconds = []
+
+    def first(item):
+        if (failing == "first of a worker's item" and item == items[2]) or \
+                (failing == "first of the caller's item" and item == items[0]):
+            raise RuntimeError(failing)
+
+    def between():
+        if failing == "between":
+            raise RuntimeError(failing)
+
+    with pytest.raises(RuntimeError, match=failing):
+        pool.run_phases(first, seconds.append, items, MIN_ITEMS_PER_THREAD * len(items), between)
+    assert seconds == []
+    pool.run_phases(first if failing == "between" else lambda item: None, seconds.append, items,
+                    MIN_ITEMS_PER_THREAD * len(items))       # the pool is usable after it
+    assert sorted(seconds) == sorted(items)
+
+
+@pytest.mark.parametrize("n_channels", [1, 13, 2000])
+def test_channel_arrays_start_at_a_cache_line(n_channels):
+    import numpy as np
+
+    from bogie_common.channel_threads import CACHE_LINE_BYTES, channel_array
+
+    for dtype, fill in ((np.float64, -1.0), (np.int64, 3)):
+        arrays = [channel_array(n_channels, fill, dtype) for _ in range(5)]    # numpy alone: 16-byte aligned
+        for a in arrays:
+            assert a.ctypes.data % CACHE_LINE_BYTES == 0
+            assert a.shape == (n_channels,) and a.dtype == dtype and np.all(a == fill)
+            assert a.flags.c_contiguous and a.flags.writeable

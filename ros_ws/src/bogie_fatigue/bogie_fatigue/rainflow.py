@@ -27,7 +27,7 @@ import math
 import time
 
 import numpy as np
-from bogie_common.channel_threads import ChannelPool
+from bogie_common.channel_threads import ChannelPool, channel_array
 
 from . import _kernel
 from .residue_damage import ResidueDamage
@@ -149,23 +149,26 @@ class StreamingRainflow:
         cap = int(initial_capacity)
         self._cap = np.full(n_channels, cap, dtype=np.int64)
         self._offset = np.arange(n_channels, dtype=np.int64) * cap
-        self._pool_v = np.zeros(n_channels * cap)
-        self._pool_i = np.zeros(n_channels * cap if self.record_cycles else 0, dtype=np.int64)
-        self._plen = np.zeros(n_channels, dtype=np.int64)
-        self._top_v = np.zeros(n_channels)
-        self._top_i = np.zeros(n_channels, dtype=np.int64)
-        self._dirn = np.full(n_channels, _kernel.SINGLE, dtype=np.int64)
-        self._v = np.zeros(n_channels)
-        self._Y = np.full(n_channels, -1.0)
-        self._start_i = np.zeros(n_channels, dtype=np.int64)
-        self._dsum = np.zeros(n_channels)
-        self._dcomp = np.zeros(n_channels)
-        self._counted = np.zeros(n_channels)
-        self._maxrng = np.zeros(n_channels)
+        # per-channel arrays the kernels write start at a cache line (channel_array): threads of
+        # neighbouring shards never write one line
+        self._pool_v = channel_array(n_channels * cap)
+        self._pool_i = channel_array(n_channels * cap if self.record_cycles else 0, dtype=np.int64)
+        self._plen = channel_array(n_channels, dtype=np.int64)
+        self._residue_bound = 0      # >= self._plen.max() (see _needs_values)
+        self._top_v = channel_array(n_channels)
+        self._top_i = channel_array(n_channels, dtype=np.int64)
+        self._dirn = channel_array(n_channels, _kernel.SINGLE, dtype=np.int64)
+        self._v = channel_array(n_channels)
+        self._Y = channel_array(n_channels, -1.0)
+        self._start_i = channel_array(n_channels, dtype=np.int64)
+        self._dsum = channel_array(n_channels)
+        self._dcomp = channel_array(n_channels)
+        self._counted = channel_array(n_channels)
+        self._maxrng = channel_array(n_channels)
         # working memory of one push (not state): directions during the scan; per shard the events
         # and the closed cycles
-        self._dscr = np.zeros(n_channels)
-        self._last_row = np.zeros(n_channels)      # of a stress source's block (push_source)
+        self._dscr = channel_array(n_channels)
+        self._last_row = channel_array(n_channels)      # of a stress source's block (push_source)
         self._pool = ChannelPool(threads)
         self._shards = [_Shard(c0, c1, self.record_cycles) for c0, c1 in self._pool.shards(n_channels)]
         self.n_samples = 0
@@ -222,14 +225,26 @@ class StreamingRainflow:
             return
         start = self.n_samples == 0
         prev = np.ascontiguousarray(source.first_row(), dtype=np.float64) if start else self._top_v
-        self._checked_scan(source, prev, int(start), check, source.array)
-        self._count_scanned(prev, n_rows - start, self._last_row, 1 if start else self.n_samples, start)
+        self._count_rows(source, prev, start, n_rows - start, self._last_row, 1 if start else self.n_samples, check,
+                         source.array)
+        self._residue_bound += n_rows
         self.n_samples += n_rows
 
     def _needs_values(self, n_rows):
         """Whether a push of ``n_rows`` rows needs the values themselves: a residue could reach
         ``max_residue`` (``_check_residue_limit`` tries those channels sample by sample)."""
-        return self._plen.max() + 1 + n_rows > self.max_residue
+        return self._may_overflow(n_rows)
+
+    def _may_overflow(self, n_rows):
+        """Whether a residue could exceed ``max_residue`` within ``n_rows`` more rows.
+
+        Decided from ``_residue_bound``, a bound on the longest residue kept without a pass
+        over the channels (the residue grows by at most one point per row): the actual
+        longest is taken only when the bound says it might be too long."""
+        if self._residue_bound + 1 + n_rows <= self.max_residue:
+            return False
+        self._residue_bound = int(self._plen.max())
+        return self._residue_bound + 1 + n_rows > self.max_residue
 
     @property
     def threads(self):
@@ -237,14 +252,8 @@ class StreamingRainflow:
         return self._pool.threads
 
     def _feed(self, block, first_index, check=None, limit=None):
-        """Count ``block`` whose first row has global index ``first_index``.
-
-        Two kernel passes per shard of channels, the shards at once on the pool's threads:
-        ``scan_reversals`` reads the block once (events, finiteness, largest magnitude for
-        ``check``) without changing the state, then, once every shard's scan has passed (and
-        ``check`` and ``limit(block)`` have raised nothing), ``serve_events`` serves the events
-        (and adds the closed cycles' damage; :meth:`_count_scanned`).
-        """
+        """Count ``block`` whose first row has global index ``first_index`` (:meth:`_count_rows`;
+        ``limit(block)`` may refuse it once its scan has passed, with nothing changed)."""
         whole = block
         start = first_index == 0
         prev = block[0] if start else self._top_v
@@ -256,47 +265,73 @@ class StreamingRainflow:
                 block = block.astype(np.float64)
         if start:
             block, first_index = block[1:], 1
-        self._checked_scan(block, prev, int(start), check, lambda: whole)
-        if limit is not None:
-            limit(whole)
-        self._count_scanned(prev, block.shape[0], block[-1] if block.shape[0] else None, first_index, start)
+        self._count_rows(block, prev, start, block.shape[0], block[-1] if block.shape[0] else None, first_index,
+                         check, lambda: whole, None if limit is None else lambda: limit(whole))
+        self._residue_bound += block.shape[0]     # a channel stores at most one point per row
 
-    def _checked_scan(self, block, prev, first_row, check, values):
-        """:meth:`_scan`, then ``check`` of the largest |value| (with ``prev`` when it is row 0
-        of the caller's block); a NaN or Inf raises ValueError located in ``values()``."""
-        peak = self._scan(block, prev, first_row)
-        if first_row:
-            peak = max(peak, float(np.abs(prev).max())) if np.isfinite(prev).all() else math.nan
-        if check is not None:
-            check(peak)
-        if not math.isfinite(peak):
-            s, c = np.argwhere(~np.isfinite(np.asarray(values())))[0]
-            raise ValueError(f"block: NaN or Inf at sample {s}, channel {c}")
+    def _count_rows(self, rows, prev, start, n_rows, last_row, first_index, check, values, limit=None):
+        """Count ``rows`` (an array, or a stress source from its row ``start``), ``prev`` the row
+        before them (row 0 of the history when ``start``): ``n_rows`` rows from global index
+        ``first_index``, ``last_row`` their last.
 
-    def _count_scanned(self, prev, n_rows, last_row, first_index, start):
-        """Second pass of a push whose scan has passed: ``n_rows`` rows from global index
-        ``first_index`` (1 at the start of the history: ``prev`` is then row 0), ``last_row``
-        their last. A residue that needs more room stops its shard; the pool is grown (between
-        the threads' runs: it is repacked) and the shard goes on."""
-        if start:      # every channel starts at its first sample (the starting point S)
-            self._top_v[:] = prev
-            self._top_i[:] = 0
-            self._dirn[:] = _kernel.SINGLE
-            self._v[:] = prev
-            self._Y[:] = -1.0
-            self._start_i[:] = 0
-        if n_rows == 0:
-            return
-        for shard in self._shards:
-            shard.q = 0
-        pending = self._shards
-        while pending:
-            self._pool.run(lambda shard: self._count(shard, last_row, n_rows, first_index), pending,
-                           n_rows * self.n_channels)
+        Two kernel passes per shard of channels, the shards at once on the pool's threads, in
+        one hand-over (``ChannelPool.run_phases``): ``scan_reversals`` (or the source's scan)
+        reads the rows once (events, finiteness, largest magnitude) without changing the
+        state; once every shard's scan has passed, the calling thread checks (``check`` of the
+        largest |value|, a NaN or Inf raises ValueError located in ``values()``, then
+        ``limit()``), and only then ``serve_events`` serves the events (and adds the closed
+        cycles' damage; :meth:`_count`). A residue that needs more room stops its shard; the
+        pool is grown (between the threads' runs: it is repacked) and the shard goes on.
+        """
+        source = not isinstance(rows, np.ndarray)
+
+        def scan(shard):
+            while True:
+                if source:
+                    shard.nev = rows.scan(int(start), shard.c0, shard.c1, prev, self._dirn, self._dscr, shard.ev_at,
+                                          shard.ev_val, self._last_row, shard.abs_max)
+                else:
+                    shard.nev = _kernel.scan_reversals(rows, shard.c0, shard.c1, prev, self._dirn, self._dscr,
+                                                       shard.ev_at, shard.ev_val, shard.abs_max)
+                if shard.nev <= shard.ev_at.size:
+                    return
+                shard.ev_at = np.zeros(max(shard.nev, 2 * shard.ev_at.size), dtype=np.int64)
+                shard.ev_val = np.zeros(shard.ev_at.size)
+
+        def between():
+            peak = math.nan if any(shard.nev < 0 for shard in self._shards) else \
+                max(float(shard.abs_max[0]) for shard in self._shards)
+            if start:       # row 0 is not scanned: it is ``prev``
+                peak = max(peak, float(np.abs(prev).max())) if np.isfinite(prev).all() else math.nan
+            if check is not None:
+                check(peak)
+            if not math.isfinite(peak):
+                s, c = np.argwhere(~np.isfinite(np.asarray(values())))[0]
+                raise ValueError(f"block: NaN or Inf at sample {s}, channel {c}")
+            if limit is not None:
+                limit()
+            if start:      # every channel starts at its first sample (the starting point S)
+                self._top_v[:] = prev
+                self._top_i[:] = 0
+                self._dirn[:] = _kernel.SINGLE
+                self._v[:] = prev
+                self._Y[:] = -1.0
+                self._start_i[:] = 0
+            for shard in self._shards:
+                shard.q = 0
+
+        def count(shard):
+            if n_rows:
+                self._count(shard, last_row, n_rows, first_index)
+
+        work = n_rows * self.n_channels
+        self._pool.run_phases(scan, count, self._shards, work, between)
+        pending = [shard for shard in self._shards if n_rows and shard.q < shard.done]
+        while pending:       # each stopped at a turning point its channel's pool has no room for
+            channels = np.array([int(shard.ev_at[shard.q] & _kernel.CHANNEL_BITS) for shard in pending])
+            self._grow(channels, self._plen[channels] + 1)
+            self._pool.run(count, pending, work)
             pending = [shard for shard in pending if shard.q < shard.done]
-            if pending:       # each stopped at a turning point its channel's pool has no room for
-                channels = np.array([int(shard.ev_at[shard.q] & _kernel.CHANNEL_BITS) for shard in pending])
-                self._grow(channels, self._plen[channels] + 1)
 
     def _count(self, shard, last_row, n_rows, first_index):
         """``serve_events`` of one shard until done or a channel's pool is full (``shard.q``).
@@ -340,38 +375,13 @@ class StreamingRainflow:
             for c in np.unique(ch):
                 self._records[c].append(rows[ch == c])
 
-    def _scan(self, block, prev, first_row):
-        """Run ``scan_reversals`` on every shard (growing its event buffers as needed), or, for
-        a stress source (see :meth:`push_source`), its ``scan`` from its row ``first_row``;
-        returns the largest magnitude the scans saw, NaN if a value is NaN or Inf (nothing
-        changed). ``prev``: the row before the rows scanned."""
-        source = not isinstance(block, np.ndarray)
-
-        def scan(shard):
-            while True:
-                if source:
-                    shard.nev = block.scan(first_row, shard.c0, shard.c1, prev, self._dirn, self._dscr, shard.ev_at,
-                                           shard.ev_val, self._last_row, shard.abs_max)
-                else:
-                    shard.nev = _kernel.scan_reversals(block, shard.c0, shard.c1, prev, self._dirn, self._dscr,
-                                                       shard.ev_at, shard.ev_val, shard.abs_max)
-                if shard.nev <= shard.ev_at.size:
-                    return
-                shard.ev_at = np.zeros(max(shard.nev, 2 * shard.ev_at.size), dtype=np.int64)
-                shard.ev_val = np.zeros(shard.ev_at.size)
-
-        self._pool.run(scan, self._shards, (block.shape[0] - first_row if source else block.shape[0]) * self.n_channels)
-        if any(shard.nev < 0 for shard in self._shards):
-            return math.nan
-        return max(float(shard.abs_max[0]) for shard in self._shards)
-
     def _grow(self, channels, need):
         """Give ``channels`` room for ``need`` points (at least doubling; repacks the pool)."""
         cap = self._cap.copy()
         cap[channels] = np.maximum(2 * cap[channels], need)
         offset = np.concatenate([[0], np.cumsum(cap)[:-1]]).astype(np.int64)
-        pool_v = np.zeros(int(cap.sum()))
-        pool_i = np.zeros(int(cap.sum()) if self.record_cycles else 0, dtype=np.int64)
+        pool_v = channel_array(int(cap.sum()))
+        pool_i = channel_array(int(cap.sum()) if self.record_cycles else 0, dtype=np.int64)
         channel = np.repeat(np.arange(self.n_channels), self._plen)
         within = np.arange(channel.size) - np.repeat(np.cumsum(self._plen) - self._plen, self._plen)
         new, old = offset[channel] + within, self._offset[channel] + within
@@ -387,7 +397,7 @@ class StreamingRainflow:
         Only channels whose residue could reach the limit within this block are tried,
         sample by sample, on a copy of their state.
         """
-        if self._plen.max() + 1 + block.shape[0] <= self.max_residue:     # none can (the common case)
+        if not self._may_overflow(block.shape[0]):     # none can (the common case)
             return
         at_risk = np.flatnonzero(self.residue_lengths() + block.shape[0] > self.max_residue)
         trial = StreamingRainflow(at_risk.size, _half_at_start=self._half_at_start, threads=1,
@@ -397,6 +407,7 @@ class StreamingRainflow:
             trial._pool_v[trial._offset[j]:trial._offset[j] + n] = self._pool_v[self._offset[c]:self._offset[c] + n]
         for k in ("plen", "top_v", "top_i", "dirn", "v", "Y", "start_i"):
             getattr(trial, "_" + k)[:] = getattr(self, "_" + k)[at_risk]
+        trial._residue_bound = int(trial._plen.max())
         sub = np.ascontiguousarray(block[:, at_risk])
         for r in range(sub.shape[0]):
             trial._feed(sub[r:r + 1], self.n_samples + r)
@@ -524,6 +535,7 @@ class StreamingRainflow:
             o = obj._offset[c]
             obj._pool_v[o:o + plen[c]] = pool_v[ends[c] - plen[c]:ends[c]]
         obj.n_samples = n_samples
+        obj._residue_bound = int(plen.max(initial=0))
         return obj
 
 

@@ -105,13 +105,13 @@ class SegmentRainflow(StreamingRainflow):
         self._hsum, self._hcomp, self._fullmax = np.zeros(n), np.zeros(n), np.zeros(n)
         self._lead_end = np.zeros(n, dtype=np.int64)
 
-    def push(self, block):
+    def push(self, block, check=None):
         """As ``StreamingRainflow.push``; with ``record_cycles`` also tracks the leading plateau."""
         if not self.record_cycles:
-            return super().push(block)
+            return super().push(block, check)
         block = np.ascontiguousarray(block, dtype=np.float64)
         lead = self._lead_end_after(block) if block.ndim == 2 and block.shape[0] else self._lead_end
-        super().push(block)
+        super().push(block, check)
         self._lead_end = lead
 
     def _needs_values(self, n_rows):
