@@ -10,8 +10,10 @@ force moved to the right-hand side):
 with G the (time-varying) contact directions: -1 on wheel j, +sin(n pi x_j / L) on rail mode n.
 With x0 = K_eff^-1 r the predictor, delta = delta0 - S P(delta), S = G^T K_eff^-1 G (n_c x n_c,
 vehicle part constant, track part phi_j^T H phi_l with H the rail-mode part of the block
-inverses), solved by Newton with backtracking to |d delta| <= tol. Then x = x0 + K_eff^-1 G P and
-a, v from the Newmark relations. Everything is O(N) per step (no dense solve).
+inverses), solved by Newton with backtracking to |d delta| <= tol from the compressions
+extrapolated linearly from the last two steps. Then x = x0 + K_eff^-1 G P and v (and the vehicle's
+a) from the Newmark relations; the track steps in displacement-velocity form (``run_chunk``).
+Everything is O(N) per step (no dense solve).
 
 The track part of S depends on the window travel s alone (the contacts keep their spacing, H
 is constant): ``compliance_table`` evaluates it and its derivative once per simulator at
@@ -81,20 +83,6 @@ def _mode_shapes(kn0, x_ref, s, nm, mode_index, phi, psi):
             cf[mode_index[n]] = k1
             s0, s1 = s1, c2 * s1 - s0
             k0, k1 = k1, c2 * k1 - k0
-
-
-@njit(cache=True)
-def _advance_mode_shapes(phi, psi, rot_c, rot_s):
-    """Move every contact by v dt: sin(a + b) = sin a cos b + cos a sin b, cos(a + b) = cos a cos b
-    - sin a sin b, with b = n kn0 v dt per mode (rot_c, rot_s in block layout)."""
-    nc, r, nb = phi.shape
-    for j in range(nc):
-        for p in range(r):
-            for k in range(nb):
-                a = phi[j, p, k]
-                b = psi[j, p, k]
-                phi[j, p, k] = a * rot_c[p, k] + b * rot_s[p, k]
-                psi[j, p, k] = b * rot_c[p, k] - a * rot_s[p, k]
 
 
 @njit(cache=True, inline="always")
@@ -303,34 +291,94 @@ def compliance_at(table, inv_h, s, j, l):
 
 
 @njit(cache=True)
-def _equilibrium_accelerations(xv, vv, av, xt, vt, at, P, phi, vM, vK, vC, vF, wheel_dof,
-                               tM, tK, tC, r, nc, vehicle_active):
-    """a = M^-1 (f - C v - K x) with the current contact forces (used after a window move)."""
-    b, nb = xt.shape[0], xt.shape[1]
-    for p in range(b):
+def vehicle_accelerations(xv, vv, av, P, vM, vK, vC, vF, wheel_dof):
+    """a = M^-1 (f - C v - K x) of the vehicle with the current contact forces (at the start and
+    after a window move)."""
+    nv = xv.shape[0]
+    for p in range(nv):
+        s = vF[p]
+        for q in range(nv):
+            s -= vK[p, q] * xv[q] + vC[p, q] * vv[q]
+        av[p] = s
+    for j in range(wheel_dof.shape[0]):
+        av[wheel_dof[j]] -= P[j]
+    for p in range(nv):
+        av[p] /= vM[p]
+
+
+@njit(cache=True, inline="always")
+def _rail_forces(phi, P, g, r, nc):
+    """g = G P on the rail slots: the generalised forces of the contact forces P at the
+    contacts' mode shapes phi (block layout)."""
+    nb = g.shape[1]
+    for q in range(r):
         for k in range(nb):
-            at[p, k] = 0.0
-        for q in range(b):
+            g[q, k] = phi[0, q, k] * P[0]
+        for j in range(1, nc):
             for k in range(nb):
-                at[p, k] -= tK[p, q, k] * xt[q, k] + tC[p, q, k] * vt[q, k]
-    for j in range(nc):
-        for p in range(r):
-            for k in range(nb):
-                at[p, k] += phi[j, p, k] * P[j]
-    for p in range(b):
+                g[q, k] += phi[j, q, k] * P[j]
+
+
+@njit(cache=True, inline="always")
+def _force_response_row(tKinv, g, c, p, r):
+    """c[p] = row p of K_eff^-1 G P (K_eff^-1's rail columns times the rail forces g)."""
+    nb = g.shape[1]
+    for k in range(nb):
+        c[p, k] = tKinv[p, 0, k] * g[0, k]
+    for q in range(1, r):
         for k in range(nb):
-            at[p, k] /= tM[p, k]
-    if vehicle_active:
-        nv = xv.shape[0]
-        for p in range(nv):
-            s = vF[p]
-            for q in range(nv):
-                s -= vK[p, q] * xv[q] + vC[p, q] * vv[q]
-            av[p] = s
-        for j in range(nc):
-            av[wheel_dof[j]] -= P[j]
-        for p in range(nv):
-            av[p] /= vM[p]
+            c[p, k] += tKinv[p, q, k] * g[q, k]
+
+
+@njit(cache=True)
+def track_force_response(phi, P, tKinv, g, c, r):
+    """c = K_eff^-1 G P for every slot: the track's response to the contact forces P at the
+    contacts' mode shapes phi (the force term of the next step's predictor, run_chunk)."""
+    _rail_forces(phi, P, g, r, phi.shape[0])
+    for p in range(c.shape[0]):
+        _force_response_row(tKinv, g, c, p, r)
+
+
+@njit(cache=True, inline="always")
+def _sum_lanes(acc):
+    """sum of acc in 8 running sums (one vector register; the order is fixed: no fastmath)."""
+    nb = acc.shape[0]
+    s0 = s1 = s2 = s3 = s4 = s5 = s6 = s7 = 0.0
+    k = 0
+    while k + 8 <= nb:
+        s0 += acc[k]
+        s1 += acc[k + 1]
+        s2 += acc[k + 2]
+        s3 += acc[k + 3]
+        s4 += acc[k + 4]
+        s5 += acc[k + 5]
+        s6 += acc[k + 6]
+        s7 += acc[k + 7]
+        k += 8
+    while k < nb:
+        s0 += acc[k]
+        k += 1
+    return ((s0 + s1) + (s2 + s3)) + ((s4 + s5) + (s6 + s7))
+
+
+@njit(cache=True, inline="always")
+def _advance_and_project(phi_j, psi_j, rot_c, rot_s, x, acc, r):
+    """Move contact j by v dt: sin(a + b) = sin a cos b + cos a sin b, cos(a + b) = cos a cos b
+    - sin a sin b, with b = n kn0 v dt per mode (rot_c, rot_s in block layout); return the rail
+    deflection there, sum over the rail slots of phi_j * x, in the same pass: the products
+    are added per block (``acc``, vectorised), then over the blocks."""
+    nb = acc.shape[0]
+    for k in range(nb):
+        acc[k] = 0.0
+    for p in range(r):
+        for k in range(nb):
+            a = phi_j[p, k]
+            b = psi_j[p, k]
+            a2 = a * rot_c[p, k] + b * rot_s[p, k]
+            phi_j[p, k] = a2
+            psi_j[p, k] = b * rot_c[p, k] - a * rot_s[p, k]
+            acc[k] += a2 * x[p, k]
+    return _sum_lanes(acc)
 
 
 @njit(cache=True, inline="always")
@@ -370,14 +418,21 @@ def _shift_window(xt, vt, TqT, Q, mode_index, nm, ns, r, qbuf, qnew, pbuf, pnew)
 @njit(cache=True)
 def run_chunk(n_steps, dt, speed,
               vBM, vBC, vx_grav, vW, vS, wheel_dof, vM, vK, vC, vF, conn, kspr, cspr, vehicle_active,
-              tBM, tBC, tKinv, ctable, inv_h, winv, tail, tM, tK, tC, mode_index, kn0, rot_c, rot_s,
+              tB, tE, tKinv, ctable, inv_h, winv, tail, mode_index, kn0, rot_c, rot_s,
               x_ref, spacing, TqT, Q, r,
               law, ch, klin, tol, max_iter, prescribed, P_given,
-              xv, vv, av, xt, vt, at, s_arr, P, delta, phi, psi,
+              xv, vv, av, xt, vt, ct, s_arr, P, delta, delta_prev, phi, psi,
               irr,
               out_P, out_prim, out_sec, out_xv, out_wr, stats):
     """Advance ``n_steps`` steps in place; write per-step outputs; stats = [max Newton iterations,
     window moves, index of a step whose contact iteration failed or -1, Newton iterations in all].
+
+    The track steps in displacement-velocity form: with M a = f - C v - K x at every step (which
+    the average-acceleration rule keeps), K_eff x' = M (a0 x + a2 v + a) + C (a1 x + v) + f' is
+    x' = x + D + K_eff^-1 f',  D = tB v - tE x + K_eff^-1 f,  tB = a2 K_eff^-1 M,  tE = 2 K_eff^-1 K
+    (as a0 M + a1 C - K = K_eff - 2 K), and v' = a1 (x' - x) - v; ``ct`` = K_eff^-1 f carries the
+    last step's contact forces (``track_force_response``). Two block products per step, no
+    acceleration state, and the increment x' - x formed without cancellation.
 
     Track arrays are slot-major: state (b, nb), block matrices (b, b, nb), so that the loops over
     the blocks are contiguous; mode n sits at flat index mode_index[n] = slot * nb + block, the
@@ -397,9 +452,9 @@ def run_chunk(n_steps, dt, speed,
     x0v = np.empty(nv)
     yv = np.empty(nv)
     zv = np.empty(nv)
-    x0t = np.empty((b, nb))
-    yt = np.empty((b, nb))
-    zt = np.empty((b, nb))
+    d_inc = np.empty((b, nb))
+    x0r = np.empty((r, nb))
+    lanes = np.empty(nb)
     g = np.empty((r, nb))
     S = np.empty((nc, nc))
     d0 = np.empty(nc)
@@ -426,23 +481,28 @@ def run_chunk(n_steps, dt, speed,
                 for q in range(nv):
                     acc += vBM[p, q] * yv[q] + vBC[p, q] * zv[q]
                 x0v[p] = acc
-        for q in range(b):
+        for p in range(b):   # the increment without this step's contact forces, D
             for k in range(nb):
-                yt[q, k] = a0 * xt[q, k] + a2 * vt[q, k] + at[q, k]
-                zt[q, k] = a1 * xt[q, k] + vt[q, k]
-        for p in range(b):
-            for k in range(nb):
-                x0t[p, k] = tBM[p, 0, k] * yt[0, k] + tBC[p, 0, k] * zt[0, k]
-            for q in range(1, b):
+                d_inc[p, k] = ct[p, k]
+            for q in range(b):
                 for k in range(nb):
-                    x0t[p, k] += tBM[p, q, k] * yt[q, k] + tBC[p, q, k] * zt[q, k]
-        # --- contact geometry and condensed compliance S = S_vehicle + phi^T H phi
+                    d_inc[p, k] += tB[p, q, k] * vt[q, k] - tE[p, q, k] * xt[q, k]
+        for p in range(r):
+            for k in range(nb):
+                x0r[p, k] = xt[p, k] + d_inc[p, k]
+        # --- contact geometry, rail under the contacts and condensed compliance S
         since_seed += 1
-        if since_seed >= 1024:
+        reseed = since_seed >= 1024
+        if reseed:
             _mode_shapes(kn0, x_ref, s, nm, mode_index, phi, psi)
             since_seed = 0
-        else:
-            _advance_mode_shapes(phi, psi, rot_c, rot_s)
+        for j in range(nc):
+            if reseed:
+                w0s[j] = _rail_at(phi[j], x0r, r)
+            else:
+                w0s[j] = _advance_and_project(phi[j], psi[j], rot_c, rot_s, x0r, lanes, r)
+            zw = x0v[wheel_dof[j]] if vehicle_active else 0.0
+            d0[j] = zw - w0s[j] - irr[step, j]
         for j in range(nc):
             for l in range(j, nc):
                 acc = compliance_at(ctable, inv_h, s, j, l)
@@ -450,14 +510,14 @@ def run_chunk(n_steps, dt, speed,
                     acc += vS[j, l]
                 S[j, l] = acc
                 S[l, j] = acc
-        for j in range(nc):
-            w0s[j] = _rail_at(phi[j], x0t, r)
-            zw = x0v[wheel_dof[j]] if vehicle_active else 0.0
-            d0[j] = zw - w0s[j] - irr[step, j]
         if prescribed:
             for j in range(nc):
                 P[j] = P_given[j]
         else:
+            for j in range(nc):   # start from the compressions extrapolated from the last two steps
+                d_last = delta[j]
+                delta[j] += delta[j] - delta_prev[j]
+                delta_prev[j] = d_last
             it = _newton(S, d0, delta, P, law, ch, klin, tol, max_iter, nc, J, work)
             if it < 0:
                 stats[2] = step
@@ -466,7 +526,7 @@ def run_chunk(n_steps, dt, speed,
             if it > stats[0]:
                 stats[0] = it
             stats[3] += it
-        # --- corrections x = x0 + K_eff^-1 G P and the Newmark update of a, v
+        # --- corrections x = x0 + K_eff^-1 G P and the Newmark update
         if vehicle_active:
             for p in range(nv):
                 acc = x0v[p]
@@ -476,22 +536,13 @@ def run_chunk(n_steps, dt, speed,
                 vv[p] += 0.5 * dt * (av[p] + anew)
                 av[p] = anew
                 xv[p] = acc
-        for q in range(r):
-            for k in range(nb):
-                g[q, k] = phi[0, q, k] * P[0]
-            for j in range(1, nc):
-                for k in range(nb):
-                    g[q, k] += phi[j, q, k] * P[j]
+        _rail_forces(phi, P, g, r, nc)
         for p in range(b):
-            for q in range(r):
-                for k in range(nb):
-                    x0t[p, k] += tKinv[p, q, k] * g[q, k]
-        for p in range(b):
+            _force_response_row(tKinv, g, ct, p, r)
             for k in range(nb):
-                anew = a0 * (x0t[p, k] - xt[p, k]) - a2 * vt[p, k] - at[p, k]
-                vt[p, k] += 0.5 * dt * (at[p, k] + anew)
-                at[p, k] = anew
-                xt[p, k] = x0t[p, k]
+                inc = d_inc[p, k] + ct[p, k]
+                xt[p, k] += inc
+                vt[p, k] = a1 * inc - vt[p, k]
         # --- outputs
         for j in range(nc):   # rail under contact j: predictor + track compliance x contact forces
             out_P[step, j] = P[j]
@@ -530,6 +581,7 @@ def run_chunk(n_steps, dt, speed,
                     delta[j] = zw - wr - irr[step, j]
                 for j in range(nc):
                     P[j], dP[j] = _contact_force(law, ch, klin, delta[j])
-            _equilibrium_accelerations(xv, vv, av, xt, vt, at, P, phi, vM, vK, vC, vF, wheel_dof,
-                                       tM, tK, tC, r, nc, vehicle_active)
+            track_force_response(phi, P, tKinv, g, ct, r)
+            if vehicle_active:
+                vehicle_accelerations(xv, vv, av, P, vM, vK, vC, vF, wheel_dof)
     s_arr[0] = s

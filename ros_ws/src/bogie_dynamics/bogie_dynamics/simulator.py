@@ -169,9 +169,10 @@ class Simulator:
         ctable = np.zeros((2 * nk.COMPLIANCE_NODES_PER_BAY + 2, 2, self.n_contacts, self.n_contacts))
         nk.compliance_table(math.pi / t.length_m, self.x_ref, t.n_modes, index, n_of_slot, H, tail, t.rail_slots,
                             h, ctable)
-        self._t = dict(BM=slot_major(kinv_t @ Mt), BC=slot_major(kinv_t @ t.damping), Kinv=Kinv, ctable=ctable,
-                       inv_h=1.0 / h, winv=winv, tail=tail, K=slot_major(t.stiffness), C=slot_major(t.damping),
-                       M=np.ascontiguousarray(t.mass.T), index=index, TqT=np.ascontiguousarray(t.shift.T))
+        # the displacement-velocity step of newmark_kernel.run_chunk: x' = x + B v - E x + K_eff^-1 (f + f')
+        self._t = dict(B=slot_major(4.0 / dt * kinv_t @ Mt), E=slot_major(2.0 * kinv_t @ t.stiffness), Kinv=Kinv,
+                       ctable=ctable, inv_h=1.0 / h, winv=winv, tail=tail, K=slot_major(t.stiffness),
+                       index=index, TqT=np.ascontiguousarray(t.shift.T))
         # rotation of the mode shapes at the contacts by one step's travel (block layout)
         angle = n_of_slot * math.pi / t.length_m * self.speed * dt
         self._t["rot_c"], self._t["rot_s"] = np.cos(angle), np.sin(angle)
@@ -181,7 +182,8 @@ class Simulator:
         nb, b = t.mass.shape
         self.xv, self.vv, self.av = np.zeros(10), np.zeros(10), np.zeros(10)
         # track state in slot-major layout (b, nb): row p holds slot p of every block
-        self.xt, self.vt, self.at = np.zeros((b, nb)), np.zeros((b, nb)), np.zeros((b, nb))
+        # ct: the track's response K_eff^-1 G P to the contact forces of the last step (run_chunk)
+        self.xt, self.vt, self.ct = np.zeros((b, nb)), np.zeros((b, nb)), np.zeros((b, nb))
         self.s = np.zeros(1)
         # mode shapes at the contacts, in the kernel's block layout (see newmark_kernel.run_chunk)
         self.phi = np.zeros((self.n_contacts, t.rail_slots, nb))
@@ -213,6 +215,7 @@ class Simulator:
             raise DynamicsInputError(f"initial: expected 'static' or 'rest', got {initial!r}")
         if initial == "rest":
             self._equilibrium_accelerations()
+        self.delta_prev = self.delta.copy()   # the compressions a step before: Newton's extrapolated start
 
     def _static_state(self, P0: np.ndarray, dx_m: float) -> tuple[np.ndarray, np.ndarray]:
         """Static vehicle and track displacements with the vehicle dx_m further along."""
@@ -239,17 +242,14 @@ class Simulator:
         return R
 
     def _equilibrium_accelerations(self) -> None:
-        """a = M^-1 (f - C v - K x) for vehicle and track with the current contact forces."""
-        from .track import load_vector
-
-        t, vm = self.blocks, self.vehicle
-        f = load_vector(t, self.x_ref, self.P).T
-        f = f - np.einsum("ijk,jk->ik", self._t["K"], self.xt) - np.einsum("ijk,jk->ik", self._t["C"], self.vt)
-        self.at = np.ascontiguousarray(f / self._t["M"])
+        """The contact forces' part of the next step: the track's response K_eff^-1 G P and the
+        vehicle's accelerations a = M^-1 (f - C v - K x) with the current contact forces."""
+        nk.track_force_response(self.phi, self.P, self._t["Kinv"], np.empty(self.phi.shape[1:]), self.ct,
+                                self.blocks.rail_slots)
         if self.vehicle_active:
-            fv = vm.gravity_force - vm.stiffness @ self.xv - vm.damping @ self.vv
-            fv[WHEEL_DOFS] -= self.P
-            self.av = fv / vm.mass
+            vm = self.vehicle
+            nk.vehicle_accelerations(self.xv, self.vv, self.av, self.P, vm.mass, vm.stiffness, vm.damping,
+                                     vm.gravity_force, WHEEL_DOFS)
 
     @property
     def _law(self) -> int:
@@ -285,21 +285,20 @@ class Simulator:
         out_P, out_wr = np.zeros((n, nc)), np.zeros((n, nc))
         out_prim, out_sec, out_xv = np.zeros((n, 4)), np.zeros((n, 2)), np.zeros((n, 10))
         vm = self.vehicle
-        state = ("xv", "vv", "av", "xt", "vt", "at", "s", "P", "delta", "phi", "psi", "stats")
+        state = ("xv", "vv", "av", "xt", "vt", "ct", "s", "P", "delta", "delta_prev", "phi", "psi", "stats")
         saved = {name: getattr(self, name).copy() for name in state}  # restored if the step fails
         nk.run_chunk(n, dt, self.speed,
                      v["BM"], v["BC"], v["xg"], v["W"], v["S"], WHEEL_DOFS[:nc].astype(np.int64),
                      vm.mass, vm.stiffness, vm.damping, vm.gravity_force, vm.connectivity,
                      vm.spring_stiffness, vm.spring_damping, self.vehicle_active,
-                     t["BM"], t["BC"], t["Kinv"], t["ctable"], t["inv_h"], t["winv"], t["tail"],
-                     t["M"], t["K"], t["C"], t["index"],
+                     t["B"], t["E"], t["Kinv"], t["ctable"], t["inv_h"], t["winv"], t["tail"], t["index"],
                      math.pi / self.blocks.length_m, t["rot_c"], t["rot_s"],
                      self.x_ref, self.blocks.sleeper_spacing_m, t["TqT"], self.blocks.dst,
                      self.blocks.rail_slots,
                      self._law, cfg.contact.hertz_coefficient_n_m1_5, cfg.contact.linear_stiffness_n_m,
                      cfg.solver.newton_tolerance_m, cfg.solver.newton_max_iterations,
                      not self.vehicle_active, self._prescribed,
-                     self.xv, self.vv, self.av, self.xt, self.vt, self.at, self.s, self.P, self.delta,
+                     self.xv, self.vv, self.av, self.xt, self.vt, self.ct, self.s, self.P, self.delta, self.delta_prev,
                      self.phi, self.psi, irr, out_P, out_prim, out_sec, out_xv, out_wr, self.stats)
         if self.stats[2] >= 0:
             failed = self.steps + int(self.stats[2]) + 1
