@@ -51,7 +51,7 @@ import yaml
 
 from bogie_bringup.builtin_frame import builtin_hotspot_table
 from bogie_bringup.fleet import synthetic
-from bogie_bringup.fleet.engine import make_cluster, run
+from bogie_bringup.fleet.engine import make_cluster, prepare_workers, run
 from bogie_bringup.fleet.work import StressSetup
 from bogie_bringup.life_cli import BATCH_VALUES, FORCE_TOPIC, fatigue_monitor, read_bag, stress_setup, stress_source
 from bogie_bringup.run_cli import default_config
@@ -184,7 +184,8 @@ def fleet_run(workers: int, inputs: list[str], setup: StressSetup, monitor, warm
     """(result, wall s, CPU s of the workers, peak RSS MB per worker) of the fleet on an
     embedded cluster."""
     with make_cluster(workers) as client:
-        client.run(_warm_up, setup, monitor, warm_bag)   # imports, table, compiled kernels: untimed
+        prepare_workers(client, setup, monitor)         # the worker plugin: allocator, profiler, warm kernels
+        client.run(_warm_up, setup, monitor, warm_bag)   # and one real bag: untimed
         cpu0 = client.run(_cpu_s)
         started = time.perf_counter()
         result = run(client, inputs, setup, monitor, ledger=None, curves=False)

@@ -220,3 +220,71 @@ def test_a_bag_is_counted_with_the_configurations_input_rules(tmp_path, small_ta
     result = count_bag(identify(Listed(str(bag))), setup, monitor)
     over = int(np.count_nonzero(peaks > bound))
     assert 0 < over < 20 and result.blocks_accepted == 20 - over
+
+
+def test_a_copy_of_a_bag_in_the_same_run_is_counted_once(fleet, small_table, tmp_path):
+    """The same bytes under two names in one run: the first named is counted, the other skipped
+    and said so, and the bogie's state is that of its bags counted once each."""
+    import shutil
+
+    root, bags, config, client = fleet
+    setup, monitor = setup_of(config, small_table)
+    copy = tmp_path / "copy_of_V1_leading_0"
+    shutil.copytree(bags / "V1_leading_0", copy)
+    originals = [str(b) for b in unit_bags(bags, "V1", "leading", (0, 1))]
+    reference = serial(unit_bags(bags, "V1", "leading", (0, 1)), setup, monitor)
+    for inputs, counted, skipped in ((originals + [str(copy)], originals[0], str(copy)),
+                                     ([str(copy)] + originals, str(copy), originals[0])):
+        result = run(client, inputs, setup, monitor, curves=False)
+        assert_state_equals(result.states["V1/leading"], reference)
+        assert result.skipped == [skipped] and not result.errors
+        (message,) = result.messages
+        assert message.startswith(f"{skipped}: the same bytes as {counted} ") and message.endswith("counted once")
+        assert sorted(row["bag"] for row in result.counted.values()) == sorted([counted, originals[1]])
+
+
+def test_workers_are_made_ready_before_their_first_task(fleet, small_table):
+    """Every worker has the FleetWorker plugin's setup done: glibc thresholds fixed, no
+    statistical profiler, kernels warmed by a bag counted through the task's path."""
+    from bogie_bringup.fleet.engine import prepare_workers
+    from bogie_bringup.fleet.worker import PROFILER_CALLBACKS
+
+    root, bags, config, client = fleet
+    setup, monitor = setup_of(config, small_table)
+    prepare_workers(client, setup, monitor)
+    state = client.run(lambda dask_worker: (dask_worker.bogie_fleet_report, sorted(dask_worker.periodic_callbacks)))
+    assert len(state) == 2
+    for report, callbacks in state.values():
+        assert report["allocator"] is True and report["warm_up_s"] > 0
+        assert not set(PROFILER_CALLBACKS) & set(callbacks) and "heartbeat" in callbacks
+
+
+def test_fixed_allocator_thresholds_end_the_page_faults_of_dasks_trim_setting():
+    """Under Dask's MALLOC_TRIM_THRESHOLD_=65536 every freed 2 MB array is unmapped and the
+    next one faults its pages in again; with allocate_like_a_plain_process() it is reused."""
+    import subprocess
+    import sys
+
+    code = """
+import resource
+import numpy as np
+from bogie_bringup.fleet.worker import allocate_like_a_plain_process
+
+def faults():
+    before = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
+    for _ in range(50):
+        block = np.ones(1 << 18)
+        del block
+    return resource.getrusage(resource.RUSAGE_SELF).ru_minflt - before
+
+unset = faults()
+fixed = allocate_like_a_plain_process()
+faults()
+print(unset, fixed, faults())
+"""
+    env = dict(os.environ, MALLOC_TRIM_THRESHOLD_="65536")
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True).stdout
+    unset, fixed, after = out.split()
+    pages = 50 * (1 << 18) * 8 // 4096
+    assert fixed == "True"
+    assert int(unset) > 0.9 * pages and int(after) < 0.02 * pages

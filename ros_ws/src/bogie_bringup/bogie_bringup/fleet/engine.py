@@ -8,8 +8,14 @@ The graph, per bogie with bags b1 < b2 < ... < bn in time:
     join_to_ledger(stored state, root)     on the client
 
 plus, for the plot of damage against distance, the running joins c1, c1+c2, ... (each
-one small task).  Tasks are pure functions of their inputs, so a task lost with its
-worker is run again by Dask elsewhere and the result is the same.
+one small task).  A bag's count task is submitted as soon as its identity is back (new,
+not a copy of another bag of the run, not older than the ledger's last bag of its bogie),
+so the workers never wait for the slowest identification; the trees are laid once every
+identity is known (their order needs every start time).  A bag that fails is carried up
+its tree (``work.join``), so the root of each bogie names every bag left out.  Tasks are
+pure functions of their inputs, so a task lost with its worker is run again by Dask
+elsewhere and the result is the same.  Every worker is made ready by the
+:class:`~bogie_bringup.fleet.worker.FleetWorker` plugin before its first task.
 """
 from __future__ import annotations
 
@@ -23,7 +29,8 @@ from bogie_fatigue.rainflow import SegmentRainflow, StreamingRainflow, combine
 
 from .inputs import BagIdentity, Listed, expand, identify
 from .ledger import Ledger, UnitState, settings_of
-from .work import BagCount, BagFailure, StressSetup, count_bag, file_digest, join
+from .work import BagCount, BagFailure, StressSetup, count_bag, failures_of, file_digest, join
+from .worker import WORKER_ENV, FleetWorker
 
 
 @dataclass
@@ -47,8 +54,15 @@ def make_cluster(workers: int | None = None, scheduler: str | None = None):
         return Client(scheduler)
     n = workers or os.cpu_count() or 1
     cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0",
-                           silence_logs=logging.ERROR)
+                           silence_logs=logging.ERROR, env=dict(WORKER_ENV))
     return Client(cluster)
+
+
+def prepare_workers(client, setup: StressSetup, monitor) -> None:
+    """Register the :class:`FleetWorker` plugin of this stress setup and fatigue model on
+    every worker (and every worker that joins later); a no-op when it already is."""
+    name = f"{FleetWorker.name}-{setup.digest()[:16]}-{monitor.model.parameter_hash()[:16]}"
+    client.register_plugin(FleetWorker(setup, monitor), name=name)
 
 
 def _identify(listed: Listed):
@@ -75,12 +89,8 @@ def running(client, items: list) -> list:
     return out
 
 
-def _failure(result):
-    return (result.bag, result.reason) if isinstance(result, BagFailure) else None
-
-
 def _curve_point(result):
-    if isinstance(result, BagFailure):
+    if not isinstance(result, BagCount):
         return None
     return result.distance_m / 1e3, np.asarray(result.counter.damage_with_residue)
 
@@ -120,9 +130,13 @@ def run(client, inputs: list[str], setup: StressSetup, monitor, ledger: Ledger |
         elif old:
             stored, counted = ledger.states(model), ledger.counted()
     listed = expand(inputs)
-    identities = client.gather(client.map(_identify, listed, pure=False))
-    units: dict[str, list[BagIdentity]] = {}
-    for identity in identities:
+    prepare_workers(client, setup, monitor)
+    table_digest = file_digest(setup.table_path)
+    order = {entry.bag: k for k, entry in enumerate(listed)}
+    units: dict[str, dict[str, tuple]] = {}     # unit -> digest -> (identity, count future)
+    kept: dict[str, str] = {}                   # digest -> unit of the bag counted for it
+    copies: list[BagIdentity] = []
+    for identity in _identities(client, listed):
         if isinstance(identity, BagFailure):
             result.errors.append((identity.bag, identity.reason))
         elif identity.digest in counted:
@@ -130,21 +144,35 @@ def run(client, inputs: list[str], setup: StressSetup, monitor, ledger: Ledger |
         elif identity.unit in stored and identity.start_ns <= stored[identity.unit].last_start_ns:
             result.errors.append((identity.bag, f"starts before the last bag the ledger counted for "
                                                 f"{identity.unit}: count everything again with --recount"))
+        elif identity.digest in kept:      # a copy of a bag of this run: the first in the input is counted
+            other = units[kept[identity.digest]][identity.digest][0]
+            first, duplicate = sorted((other, identity), key=lambda i: order[i.bag])
+            copies.append(duplicate)
+            if first is identity:
+                units[kept[identity.digest]][identity.digest][1].cancel()
+                del units[kept[identity.digest]][identity.digest]
+                _count(client, units, kept, identity, setup, monitor)
         else:
-            units.setdefault(identity.unit, []).append(identity)
-    other_table = [i.bag for bags in units.values() for i in bags
-                   if i.table_digest and i.table_digest != file_digest(setup.table_path)]
+            _count(client, units, kept, identity, setup, monitor)
+    result.errors.sort(key=lambda error: order[error[0]])     # in input order, however they came back
+    result.skipped.sort(key=order.get)
+    for duplicate in sorted(copies, key=lambda i: order[i.bag]):
+        first = units[kept[duplicate.digest]][duplicate.digest][0]
+        result.skipped.append(duplicate.bag)
+        result.messages.append(f"{duplicate.bag}: the same bytes as {first.bag} (SHA-256 "
+                               f"{duplicate.digest[:12]}...): counted once")
+    other_table = sorted((i.bag for bags in units.values() for i, _ in bags.values()
+                          if i.table_digest and i.table_digest != table_digest), key=order.get)
     if other_table:
         result.messages.append(f"bags recorded by a graph using another unit-stress table than {setup.table_path} "
                                f"(their table_digest): {len(other_table)}, counted with this one, so their damage "
                                f"differs from the live graph's (first: {other_table[0]})")
-    roots, lines, failures, everything = {}, {}, {}, []
+    roots, lines, everything = {}, {}, []
     for unit, bags in units.items():
-        bags.sort(key=lambda b: (b.start_ns, b.bag))
-        futures = client.map(count_bag, bags, setup=setup, monitor_prototype=monitor, pure=False)
+        ordered = sorted(bags.values(), key=lambda b: (b[0].start_ns, b[0].bag))
+        futures = [future for _, future in ordered]
         roots[unit] = tree(client, futures)
-        failures[unit] = [client.submit(_failure, f, pure=False) for f in futures]
-        everything += futures + failures[unit] + [roots[unit]]
+        everything += futures + [roots[unit]]
         if curves:
             lines[unit] = running(client, futures)
             everything += lines[unit]
@@ -154,9 +182,9 @@ def run(client, inputs: list[str], setup: StressSetup, monitor, ledger: Ledger |
     result.counted = dict(counted)
     result.states = dict(stored)
     for unit, root in roots.items():
-        result.errors += [f for f in client.gather(failures[unit]) if f is not None]
         root = root.result()
-        if isinstance(root, BagFailure):
+        result.errors += [(f.bag, f.reason) for f in failures_of(root)]
+        if not isinstance(root, BagCount):
             continue
         result.states[unit] = join_to_state(stored.get(unit), root)
         for bag in root.bags:
@@ -166,3 +194,18 @@ def run(client, inputs: list[str], setup: StressSetup, monitor, ledger: Ledger |
             points = [p for p in client.gather(lines[unit]) if p is not None]
             result.curves[unit] = points
     return result
+
+
+def _identities(client, listed: list[Listed]):
+    """The identity (or BagFailure) of each listed bag, as each comes back."""
+    from distributed import as_completed
+
+    for _future, identity in as_completed(client.map(_identify, listed, pure=False), with_results=True):
+        yield identity
+
+
+def _count(client, units: dict, kept: dict, identity: BagIdentity, setup: StressSetup, monitor) -> None:
+    """Submit the count task of a new bag."""
+    future = client.submit(count_bag, identity, setup, monitor, pure=False)
+    units.setdefault(identity.unit, {})[identity.digest] = (identity, future)
+    kept[identity.digest] = identity.unit

@@ -6,17 +6,17 @@ blocks -> the stress node's superposition with the same table and measure -> the
 node's checks and counting), with the counter a ``SegmentRainflow`` so that the bags of
 a bogie can be joined exactly afterwards (``bogie_fatigue.rainflow.combine``).  A bag that
 cannot be read (corrupt, cut short, not ours) gives a :class:`BagFailure` instead, so the
-job goes on.  Memory: one block at a time plus the counter state (the bag is streamed).
+job goes on; joins carry the failures of their bags along (:func:`join`).  Memory: one
+chunk of the file and one batch of blocks at a time plus the counter state (the bag is
+streamed).
 """
 from __future__ import annotations
 
 import copy
 import hashlib
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import lru_cache
 from pathlib import Path
-
-import numpy as np
 
 from bogie_common.stream_integrity import MAX_JUMP_BLOCKS, SequenceTracker
 from bogie_fatigue.rainflow import SegmentRainflow, combine
@@ -89,6 +89,7 @@ class BagCount:
     blocks_rejected: int
     sequence_gaps: int
     labels: tuple = field(default=())
+    failures: list = field(default_factory=list)      # BagFailure of this range's bags left out, in time order
 
 
 @dataclass
@@ -115,19 +116,25 @@ def count_bag(identity: BagIdentity, setup: StressSetup, monitor_prototype) -> B
                     monitor.blocks_accepted, monitor.blocks_rejected, monitor.sequence_gaps, tuple(table.labels()))
 
 
+def failures_of(result) -> list:
+    """The bags left out of a count task's or a join's result (BagFailure, in time order)."""
+    if isinstance(result, BagFailure):
+        return [result]
+    return list(result) if isinstance(result, list) else list(result.failures)
+
+
 def join(first, second):
-    """Two consecutive counts of one bogie as one (a failure on either side passes through
-    as the other: the failed bag is reported, the rest is counted)."""
-    if isinstance(first, BagFailure):
-        return second
-    if isinstance(second, BagFailure):
-        return first
+    """Two consecutive results of one bogie (a :class:`BagCount`, a :class:`BagFailure`, or
+    a list of failures when every bag of a range failed) as one: the counts joined, the
+    failures kept in time order, so the root of a tree holds every bag left out."""
+    failures = failures_of(first) + failures_of(second)
+    counts = [r for r in (first, second) if isinstance(r, BagCount)]
+    if not counts:
+        return failures
+    if len(counts) == 1:
+        return replace(counts[0], failures=failures)
+    first, second = counts
     return BagCount(first.unit, first.bags + second.bags, combine(first.counter, second.counter),
                     first.distance_m + second.distance_m, first.elapsed_s + second.elapsed_s,
                     first.blocks_accepted + second.blocks_accepted, first.blocks_rejected + second.blocks_rejected,
-                    first.sequence_gaps + second.sequence_gaps, first.labels or second.labels)
-
-
-def channel_damage(result: BagCount, channels) -> np.ndarray:
-    """Damage with residue of a few channels (for the plot of damage against distance)."""
-    return np.asarray(result.counter.damage_with_residue)[np.asarray(channels)]
+                    first.sequence_gaps + second.sequence_gaps, first.labels or second.labels, failures)
