@@ -21,7 +21,9 @@ DAMAGING_SN, so equal damages are not equal zeros).  Printed side by side:
   the demo's dynamics node publishes them, of ``--demo-seconds``): decoding, serial
   ``bogie life`` and ``bogie fleet`` on one worker;
 * the whole frame [point-samples/s per core]: every point of the default table (72,448
-  stress points) through the same path on one thread, over ``--frame-seconds`` of one bag;
+  stress points) through the same path on one thread (``read_bag``, as ``bogie life
+  --all-points``), over ``--frame-seconds`` of one bag, per CPU-second (wall clock beside
+  it), after an untimed short bag (a cold numba cache compiles there);
 * the ledger against a serial one-pass count of each bogie's whole history (one
   StreamingRainflow over its bags in time order): cycles and max range exact, damage to
   1e-12 relative;
@@ -228,24 +230,30 @@ def compare(result, units, table, model) -> tuple[bool, float]:
     return exact, worst
 
 
-def whole_frame(bag: Path, config: Path, seconds: float) -> tuple[int, float, float]:
-    """(points, point-samples/s, peak RSS MB of this process) of every point of the default
-    table over the first ``seconds`` of ``bag``, on one thread."""
+def whole_frame(bag: Path, config: Path, seconds: float) -> tuple[int, float, float, float]:
+    """(points, point-samples/s per CPU-second, the same per wall-clock second, peak RSS MB of
+    this process) of every point of the default table over ``seconds`` of synthetic forces
+    read from a bag beside ``bag``, on one thread, as ``bogie life --all-points`` reads it
+    (``read_bag``). A first short bag is read untimed: with a cold numba cache the kernels
+    compile then (seconds), which is not the speed of the path."""
     import resource
 
     path, _points, _measure = stress_source(default_config(), all_points=True)
     table = UnitStressTable.load(path)
-    cut = bag.parent / "whole_frame"
-    part = synthetic.forces(int(round(seconds / DT_S)), DT_S, seed=0)
-    synthetic.write_bag(cut, part, DT_S, block_size=BLOCK, start_ns=T0_NS)
-    monitor = fatigue_monitor(config)
-    monitor.threads = 1
-    stage = StressSetup(path).stage(threads=1)
-    started = time.perf_counter()
-    read_bag(str(cut), monitor, stage)
-    wall = time.perf_counter() - started
-    samples = round(monitor.elapsed_s / DT_S)
-    return table.n_points, table.n_points * samples / wall, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    rates = []
+    for name, length in (("whole_frame_warm", min(seconds, 0.2)), ("whole_frame", seconds)):
+        cut = bag.parent / name
+        part = synthetic.forces(int(round(length / DT_S)), DT_S, seed=0)
+        synthetic.write_bag(cut, part, DT_S, block_size=BLOCK, start_ns=T0_NS)
+        monitor = fatigue_monitor(config)
+        monitor.threads = 1
+        stage = StressSetup(path).stage(threads=1)
+        started, cpu = time.perf_counter(), time.process_time()
+        read_bag(str(cut), monitor, stage)
+        wall, cpu = time.perf_counter() - started, time.process_time() - cpu
+        samples = round(monitor.elapsed_s / DT_S)
+        rates = [table.n_points * samples / cpu, table.n_points * samples / wall]
+    return table.n_points, *rates, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 
 
 def demo_bag(args, root: Path) -> tuple[Path, str]:
@@ -335,8 +343,9 @@ def main() -> None:
               f"{demo_rss[0]:.0f} MB counting the {demo_mb:.0f} MB demo bag: blocks are streamed (one chunk of the "
               f"file, at most {BATCH_VALUES * 8 / 2 ** 20:.0f} MB of stress per batch), never a whole bag", flush=True)
 
-        points, rate, rss = whole_frame(every_bag[0], config, frame_seconds)
-        print(f"whole frame, {points} points x {frame_seconds:g} s, 1 thread: {rate:.3g} point-samples/s per core   "
+        points, rate, wall_rate, rss = whole_frame(every_bag[0], config, frame_seconds)
+        print(f"whole frame, {points} points x {frame_seconds:g} s, 1 thread: {rate:.3g} point-samples/s per "
+              f"CPU-second ({wall_rate:.3g} per wall-clock second)   "
               f"{verdict(rate, TARGETS['point_samples_s'], 'whole frame [point-samples/s per core]')}   "
               f"peak RSS {rss:.0f} MB   {load()}", flush=True)
     print(f"\ntargets ({load()}; figures taken under load are low):")

@@ -24,11 +24,14 @@ Two paths through ``FatigueMonitor.accept``, side by side in one run, in turns:
 
 Printed: point-samples/s per core (wall clock of one thread; CPU time beside it, as the
 machine may be shared), the fused / formed ratio, the target (>= 1e8 point-samples/s per
-core) met or NOT met, whether the two paths' damage, cycles and max range are bit-identical,
-how far the damage moves if the stress were rounded to float32 (a measured reason not to),
-and the memory: the counter's state and scratch, the formed block, the process's peak RSS.
-Force generation is not timed. Each path is timed ``--repeat`` times; the best is kept
-(per-core speed on a shared VM swings by up to 1.4x between runs).
+core, in CPU time) met or NOT met, the phases in CPU ns per point-sample (the fused scan,
+the counting loop and damage, the formed path's superposition alone), whether the two
+paths' damage, cycles and max range are bit-identical, how far the damage moves if the
+stress were rounded to float32 (a measured reason not to), and the memory: the counter's
+state and scratch, the formed block, the process's peak RSS.
+Force generation is not timed, nor a first short run of each path (compilation). Each
+path is timed ``--repeat`` times; the best is kept (per-core speed on a shared VM swings by
+up to 1.4x between runs).
 
     python bench/bench_whole_frame.py              # 5 s of each force set, 3 repeats (a few minutes)
     python bench/bench_whole_frame.py --quick      # 1 s of the track forces, 1 repeat
@@ -46,6 +49,7 @@ from bogie_bringup.fleet import synthetic
 from bogie_bringup.life_cli import stress_source
 from bogie_bringup.run_cli import default_config
 from bogie_fatigue.model_config import build_monitor
+from bogie_fatigue.rainflow import StreamingRainflow
 from bogie_fatigue.monitor import Hotspots
 from bogie_stress import UnitStressTable
 from bogie_stress.pytest_plugin import DAMAGING_SN
@@ -75,12 +79,37 @@ def track_forces(n_samples: int) -> np.ndarray:
     return np.hstack(sides)
 
 
+class TimedRainflow(StreamingRainflow):
+    """The counter, with the CPU time of its two passes kept: the scan (for a stress source:
+    superposition, measure and reversal scan) and the count (the counting loop and damage)."""
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self.cpu_s = {"scan": 0.0, "count": 0.0}
+
+    def _scan(self, *args):
+        started = time.process_time()
+        try:
+            return super()._scan(*args)
+        finally:
+            self.cpu_s["scan"] += time.process_time() - started
+
+    def _count_scanned(self, *args):
+        started = time.process_time()
+        try:
+            return super()._count_scanned(*args)
+        finally:
+            self.cpu_s["count"] += time.process_time() - started
+
+
 def count(table, forces, fused: bool, dtype=np.float64):
-    """(wall s, CPU s, monitor) of every block of ``forces`` through the monitor on one thread."""
+    """(wall s, CPU s, monitor, CPU s of the superposition alone) of every block of ``forces``
+    through the monitor on one thread (the counter a :class:`TimedRainflow`)."""
     monitor = build_monitor({"material.sut_pa": 490e6, "material.sy_pa": 260e6,
                              **{f"sn.{k}": v for k, v in DAMAGING_SN.items()}, "threads": 1})
+    monitor.stream = TimedRainflow(table.n_points, model=monitor.model, max_residue=monitor.max_residue, threads=1)
     hotspots = Hotspots.of(table.element_ids, table.point_labels, table.labels())
-    wall = cpu = 0.0
+    wall = cpu = superposing = 0.0
     for k, r0 in enumerate(range(0, forces.shape[0], BLOCK)):
         part = forces[r0:r0 + BLOCK]
         t0, c0 = time.perf_counter(), time.process_time()
@@ -89,10 +118,11 @@ def count(table, forces, fused: bool, dtype=np.float64):
         else:
             stress = table.superpose(part, MEASURE, threads=1)
             stress = stress if dtype == np.float64 else stress.astype(dtype)
+            superposing += time.process_time() - c0
         monitor.accept(k, hotspots, stress, part.shape[0], DT_S, 22.2, 22.2 * r0 * DT_S)
         wall += time.perf_counter() - t0
         cpu += time.process_time() - c0
-    return wall, cpu, monitor
+    return wall, cpu, monitor, superposing
 
 
 def main() -> None:
@@ -115,11 +145,13 @@ def main() -> None:
     for name in sets:
         forces = track_forces(n) if name == "track" else synthetic.forces(n, DT_S, seed=0)
         best = {}
+        for fused in (False, True):          # untimed: a cold numba cache compiles here
+            count(table, forces[:2 * BLOCK], fused)
         for _ in range(repeat):
             for fused in (False, True):      # in turns: a change of load hits both
-                wall, cpu, monitor = count(table, forces, fused)
+                wall, cpu, monitor, superposing = count(table, forces, fused)
                 if fused not in best or wall < best[fused][0]:
-                    best[fused] = (wall, cpu, monitor)
+                    best[fused] = (wall, cpu, monitor, superposing)
         rate = {fused: table.n_points * n / best[fused][0] for fused in best}
         cpu_rate = {fused: table.n_points * n / best[fused][1] for fused in best}
         formed, fused = best[False][2].stream, best[True][2].stream
@@ -130,11 +162,18 @@ def main() -> None:
         for key, label in ((False, "formed (superpose, then push)"), (True, "fused (push_source)        ")):
             print(f"  {label} {rate[key]:.3g} point-samples/s per core (CPU time {cpu_rate[key]:.3g})")
         print(f"  fused / formed {rate[True] / rate[False]:.2f}x (CPU time {cpu_rate[True] / cpu_rate[False]:.2f}x)   "
-              f"fused {'met' if rate[True] >= TARGET else 'NOT met'} (target >= {TARGET:g} point-samples/s per core)")
+              f"fused {'met' if cpu_rate[True] >= TARGET else 'NOT met'} "
+              f"(target >= {TARGET:g} point-samples/s per core, CPU time)")
+        ns = 1e9 / (table.n_points * n)
+        scan_s, count_s = (best[True][2].stream.cpu_s[k] for k in ("scan", "count"))
+        print(f"  CPU ns per point-sample (1e8 point-samples/s is 10): fused scan (superposition, measure and "
+              f"reversal scan in one pass) {scan_s * ns:.2f}, counting loop and damage {count_s * ns:.2f}, the rest "
+              f"{(best[True][1] - scan_s - count_s) * ns:.2f}; the formed path's superposition and measure alone "
+              f"{best[False][3] * ns:.2f} (it also stores the block)")
         print(f"  damage, damage with residue, cycles, max range of the two paths: "
               f"{'bit-identical' if same else 'DIFFER'}")
-        _w, _c, rounded = count(table, forces[:min(n, 1000)], fused=False, dtype=np.float32)
-        _w, _c, exact = count(table, forces[:min(n, 1000)], fused=False)
+        rounded = count(table, forces[:min(n, 1000)], fused=False, dtype=np.float32)[2]
+        exact = count(table, forces[:min(n, 1000)], fused=False)[2]
         a, b = exact.stream.damage_with_residue, rounded.stream.damage_with_residue
         print(f"  stress rounded to float32 (not used): damage moves by up to {np.max(np.abs(b - a) / a):.1e} "
               f"relative over the first {min(n, 1000) * DT_S:g} s")

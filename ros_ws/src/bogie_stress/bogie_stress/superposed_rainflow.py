@@ -34,7 +34,11 @@ class SuperposedStress:
         if measure not in TENSOR_MEASURES:
             raise ValueError(f"measure: {measure!r} is not one of {list(TENSOR_MEASURES)}")
         self.table = table
-        self.forces_n = np.ascontiguousarray(forces_n, dtype=np.float64)
+        forces_n = np.ascontiguousarray(forces_n, dtype=np.float64)
+        # a bag's forces are read-only views of the message: copied (a few kB), so the kernel has
+        # one compiled version (a read-only array is another type to numba: a second compilation
+        # of the whole kernel, seconds, on the first block of a process without a warm cache)
+        self.forces_n = forces_n if forces_n.flags.writeable else forces_n.copy()
         self.measure = measure
         self.threads = threads
         self.shape = (self.forces_n.shape[0], table.n_points)
@@ -59,10 +63,10 @@ def superposed_reversals(unit, forces, code, c0, c1, prev_row, dirn, dscr, ev_at
     ``forces @ unit`` (``unit`` component-major, as ``_superposed_measure`` takes it) for the
     points ``c0 <= j < c1``, without forming the block.
 
-    Per tile of TILE_POINTS points (its unit tensors in L1) and per sample: the tile's row of
-    stress (``tile_measure``), then its events against the previous row (``row_events``);
-    the two rows alternate in a buffer of the tile. Events are listed tile by tile, row by
-    row (time order per point, all the counter needs), in the format of ``scan_reversals``.
+    Per tile of TILE_POINTS points and per sample: the tile's row of stress
+    (``tile_measure``), then its events against the previous row (``row_events``); the two
+    rows swap buffers. Events are listed tile by tile, row by row (time order per point, all
+    the counter needs), in the format of ``scan_reversals``.
     Also writes the points' last row to ``last_row`` and the largest |stress| to
     ``abs_max[0]``. Returns the number of events (those beyond the buffers' size are
     counted, not stored: the caller grows them and runs the scan again), or -1 if a stress
@@ -71,7 +75,8 @@ def superposed_reversals(unit, forces, code, c0, c1, prev_row, dirn, dscr, ev_at
     n = forces.shape[0]
     tile = tile_scratch(unit.shape[0])
     marks = row_marks(TILE_POINTS)
-    rows = np.empty((2, TILE_POINTS))
+    prev, row = np.empty(TILE_POINTS), np.empty(TILE_POINTS)
+    peak = np.empty(TILE_POINTS)
     for c in range(c0, c1):
         dscr[c] = dirn[c]
     nev = 0
@@ -80,17 +85,20 @@ def superposed_reversals(unit, forces, code, c0, c1, prev_row, dirn, dscr, ev_at
         w = min(c1, t0 + TILE_POINTS) - t0
         n_active = start_tile(unit, t0, w, tile)
         marks[0][:] = 0
-        rows[0, :w] = prev_row[t0:t0 + w]
+        for jj in range(w):
+            prev[jj] = prev_row[t0 + jj]
+            peak[jj] = 0.0
         ds = dscr[t0:t0 + w]
         for s in range(n):
-            prev = rows[s & 1, :w]
-            row = rows[(s + 1) & 1, :w]
             tile_measure(tile, n_active, forces[s], w, code, row)
-            nev = row_events(row, prev, ds, (s << 32) + t0, marks, ev_at, ev_val, nev)
+            nev = row_events(row[:w], prev[:w], ds, (s << 32) + t0, marks, ev_at, ev_val, nev)
             if nev < 0:
                 return -1
-            for jj in range(w):
-                top = max(top, abs(row[jj]))
-        last_row[t0:t0 + w] = rows[n & 1, :w]
+            for jj in range(w):        # per point, not a reduction: vectorised
+                peak[jj] = max(peak[jj], abs(row[jj]))
+            prev, row = row, prev
+        for jj in range(w):
+            last_row[t0 + jj] = prev[jj]
+            top = max(top, peak[jj])
     abs_max[0] = top
     return nev

@@ -21,7 +21,8 @@ Tensors are stored as 6 components in the order ``(sxx, syy, szz, txy, tyz, tzx)
   The sign needs no eigenvalues (see :func:`_sign_by_inertia`): with ``s1 >= s2 >= s3`` and
   ``t = tr(S) = s1 + s2 + s3``, ``|s1| >= |s3|`` iff ``s1 + s3 >= 0`` iff ``s2 <= t``
   (for ``s1 > s3``), and whether ``s2`` lies below ``t`` is a count of eigenvalues below
-  a shift, which the signs of three determinants give (Sylvester's law of inertia).
+  a shift, which the signs of three determinants give (Sylvester's law of inertia). For
+  plane stress it is the sign of ``sx + sy`` (see :func:`_plane_signed_von_mises`).
 * Range: the fast forms square the components (von Mises, Smith's p) and cube them (the
   minors of the sign). Far outside any stress in Pa, below ``2^-300`` or above ``2^300``,
   those products underflow (to subnormals or zero: a tensor of 1e-162 Pa components had von
@@ -137,8 +138,11 @@ def _principal_stresses(tensors, out):
                                                      tensors[i, 3], tensors[i, 4], tensors[i, 5])
 
 
-#: Points per tile of the superposition kernel: their 6 running sums (6 kB) stay in L1.
-TILE_POINTS = 128
+#: Points per tile of the superposition kernel. Each loop over a tile has a fixed cost (its
+#: set-up, the vector loop's remainder), paid per sample: 512 points make it small beside the
+#: loop (per point-sample 9.3 ns at 128, 7.8 at 512, 7.5 at 1024 on the built-in frame), while
+#: the tile's unit tensors (6 channels x 3 plane-stress components: 72 kB) and sums stay in L2.
+TILE_POINTS = 512
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
@@ -191,10 +195,12 @@ def tile_measure(tile, n_active, forces, w, code, row):
     by channel, as a plain loop would, two channels per pass over the sum; a zero component
     is a sum of zeros, +0.0 whatever the forces, so it is not summed), then reduced to the
     measure; both loops run along the points, contiguous and branch-free, so the compiler
-    vectorises them (Smith's form needs arccos and cos, which it does not). For plane stress
-    the zeros enter signed von Mises as constants (the same values, fewer operations). The
-    fast form gives NaN where it is doubtful (the determinant sign undecided; Smith's largest
-    root near a double root) and those few tensors are then recomputed by the
+    vectorises them (Smith's form needs arccos and cos, which it does not). The arrays are
+    indexed in place, never sliced: a view per loop and call cost more than the loop over a
+    tile. Plane stress (szz, tyz, tzx zero at every point of the tile, as at every shell
+    point) has signed von Mises in closed form (:func:`_plane_signed_von_mises`). The
+    fast forms give NaN where they are doubtful (the determinant sign undecided; Smith's
+    largest root near a double root) and those few tensors are then recomputed by the
     principal-stress route (Smith, LAPACK near a double root), as are tensors whose size is
     out of the fast forms' range (see ``_RANGE_LO``; zero tensors too), on the tensor scaled
     to unit size (``_scaled_measure``). NaN is a safe mark: a tensor with a NaN component (the
@@ -204,44 +210,39 @@ def tile_measure(tile, n_active, forces, w, code, row):
     """
     acc, ut, comps = tile
     n_channels = forces.size
+    plane = True
     for a in range(n_active):   # two channels per pass over the sum: half its loads and stores
-        s = acc[comps[a], :w]
-        u = ut[a * n_channels, :w]
+        c, r = comps[a], a * n_channels
+        plane &= (c != 2) & (c != 4) & (c != 5)
         f = forces[0]
         if n_channels == 1:
             for jj in range(w):
-                s[jj] = 0.0 + f * u[jj]
+                acc[c, jj] = 0.0 + f * ut[r, jj]
             continue
-        v = ut[a * n_channels + 1, :w]
         g = forces[1]
         for jj in range(w):
-            s[jj] = (0.0 + f * u[jj]) + g * v[jj]
+            acc[c, jj] = (0.0 + f * ut[r, jj]) + g * ut[r + 1, jj]
         for k in range(2, n_channels - 1, 2):
-            u, v = ut[a * n_channels + k, :w], ut[a * n_channels + k + 1, :w]
             f, g = forces[k], forces[k + 1]
             for jj in range(w):
-                s[jj] = (s[jj] + f * u[jj]) + g * v[jj]
+                acc[c, jj] = (acc[c, jj] + f * ut[r + k, jj]) + g * ut[r + k + 1, jj]
         if n_channels % 2:
-            u = ut[a * n_channels + n_channels - 1, :w]
             f = forces[n_channels - 1]
             for jj in range(w):
-                s[jj] += f * u[jj]
-    sx, sy, sz = acc[0, :w], acc[1, :w], acc[2, :w]
-    txy, tyz, tzx = acc[3, :w], acc[4, :w], acc[5, :w]
-    plane = n_active == 3 and comps[0] == 0 and comps[1] == 1 and comps[2] == 3
+                acc[c, jj] += f * ut[r + n_channels - 1, jj]
     if code == VON_MISES:    # one loop per measure: no test of ``code`` per tensor
         for jj in range(w):
-            vm = _von_mises(sx[jj], sy[jj], sz[jj], txy[jj], tyz[jj], tzx[jj])
+            vm = _von_mises(acc[0, jj], acc[1, jj], acc[2, jj], acc[3, jj], acc[4, jj], acc[5, jj])
             row[jj] = np.nan if (vm < _RANGE_LO) | (vm > _RANGE_HI) else vm
     elif code == SIGNED_VON_MISES and plane:
         for jj in range(w):
-            row[jj] = _fast_signed_von_mises(sx[jj], sy[jj], 0.0, txy[jj], 0.0, 0.0)
+            row[jj] = _plane_signed_von_mises(acc[0, jj], acc[1, jj], acc[3, jj])
     elif code == SIGNED_VON_MISES:
         for jj in range(w):
-            row[jj] = _fast_signed_von_mises(sx[jj], sy[jj], sz[jj], txy[jj], tyz[jj], tzx[jj])
+            row[jj] = _fast_signed_von_mises(acc[0, jj], acc[1, jj], acc[2, jj], acc[3, jj], acc[4, jj], acc[5, jj])
     else:
         for jj in range(w):
-            q, p, phi = _smith_angle(sx[jj], sy[jj], sz[jj], txy[jj], tyz[jj], tzx[jj])
+            q, p, phi = _smith_angle(acc[0, jj], acc[1, jj], acc[2, jj], acc[3, jj], acc[4, jj], acc[5, jj])
             doubtful = _near_double(phi) | (p < _RANGE_LO) | (p > _RANGE_HI)
             row[jj] = np.nan if doubtful else q + 2.0 * p * np.cos(phi)
     doubtful = False
@@ -249,7 +250,24 @@ def tile_measure(tile, n_active, forces, w, code, row):
         doubtful |= np.isnan(row[jj])
     for jj in range(w if doubtful else 0):
         if np.isnan(row[jj]):
-            row[jj] = _scaled_measure(code, sx[jj], sy[jj], sz[jj], txy[jj], tyz[jj], tzx[jj])
+            row[jj] = _scaled_measure(code, acc[0, jj], acc[1, jj], acc[2, jj], acc[3, jj], acc[4, jj], acc[5, jj])
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _plane_signed_von_mises(sx, sy, txy):
+    """Signed von Mises of a plane-stress tensor (szz = tyz = tzx = 0); NaN out of the fast
+    form's range.
+
+    The principal stresses are ``c + r``, ``c - r`` and 0 with ``c = (sx + sy) / 2`` and
+    ``r = sqrt(((sx - sy) / 2)^2 + txy^2) >= 0`` (Mohr's circle). The largest magnitude is
+    ``|c| + r``: that of ``c + r`` (>= 0) if ``c >= 0``, of ``c - r`` (< 0) if not; at ``c = 0``
+    ``|s1| = |s3|``, a tie, which takes +. So the sign is that of ``sx + sy``, + at zero, and
+    the computed sum has the exact sum's sign (a rounded sum is 0 only if the exact one is):
+    the sign is never doubtful, as the three-determinant test of 3-D tensors can be.
+    """
+    vm = _von_mises(sx, sy, 0.0, txy, 0.0, 0.0)
+    vm = np.nan if (vm < _RANGE_LO) | (vm > _RANGE_HI) else vm
+    return vm if sx + sy >= 0.0 else -vm
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
@@ -273,13 +291,16 @@ def _size_exponent(sx, sy, sz, txy, tyz, tzx):
 def _scaled_measure(code, sx, sy, sz, txy, tyz, tzx):
     """Measure ``code`` of one tensor by the careful route: scaled to unit size by a power of
     two (exact), von Mises and the principal stresses (:func:`_principal`), scaled back (every
-    measure is positively homogeneous of degree one). A tie or a zero von Mises takes +."""
+    measure is positively homogeneous of degree one). A tie or a zero von Mises takes +; a
+    plane-stress tensor takes the sign of ``sx + sy`` (:func:`_plane_signed_von_mises`)."""
     e = _size_exponent(sx, sy, sz, txy, tyz, tzx)
     sx, sy, sz = math.ldexp(sx, -e), math.ldexp(sy, -e), math.ldexp(sz, -e)
     txy, tyz, tzx = math.ldexp(txy, -e), math.ldexp(tyz, -e), math.ldexp(tzx, -e)
     vm = _von_mises(sx, sy, sz, txy, tyz, tzx)
     if code == VON_MISES:
         return math.ldexp(vm, e)
+    if code == SIGNED_VON_MISES and sz == 0.0 and tyz == 0.0 and tzx == 0.0:     # plane stress: exact sign
+        return math.ldexp(vm if sx + sy >= 0.0 else -vm, e)
     s1, _, s3 = _principal(sx, sy, sz, txy, tyz, tzx)
     if code == MAX_PRINCIPAL:
         return math.ldexp(s1, e)

@@ -149,6 +149,29 @@ def test_signed_von_mises_sign_equals_lapack_on_delicate_states(principal, seed,
     assert_signed_von_mises_like_lapack(tensor[None])
 
 
+@settings(max_examples=300, deadline=None)
+@given(arrays(np.float64, (20, 3), elements=finite), st.integers(0, 2**31))
+def test_plane_stress_signed_von_mises_like_lapack(components, seed):
+    """Plane stress (szz = tyz = tzx = 0, as at every shell point) takes the closed form of
+    the sign (that of sx + sy); against LAPACK as for 3-D tensors, with exact ties
+    (sx = -sy: principal stresses r, 0, -r, which take +) and near ties mixed in; tiny and
+    huge tensors (the scaled route) too."""
+    tensors = np.zeros((20, 6))
+    tensors[:, [0, 1, 3]] = components
+    rng = np.random.default_rng(seed)
+    tie = rng.random(20) < 0.3
+    tensors[tie, 1] = -tensors[tie, 0]
+    near = ~tie & (rng.random(20) < 0.3)
+    nudge = rng.choice([-1.0, 1.0], near.sum()) * 2.0 ** -rng.integers(20, 52, near.sum())
+    tensors[near, 1] = -tensors[near, 0] * (1.0 + nudge)
+    assert_signed_von_mises_like_lapack(tensors)
+    signed = signed_von_mises(tensors)
+    assert np.all(signed[tie] >= 0.0)
+    exact = (tensors[:, 0] + tensors[:, 1]) >= 0.0     # the computed sum has the exact sum's sign
+    nonzero = von_mises(tensors) > 0
+    np.testing.assert_array_equal((signed >= 0.0)[nonzero], exact[nonzero])
+
+
 @settings(max_examples=100, deadline=None)
 @given(st.integers(1, 6), st.integers(1, 30), st.integers(1, 20), st.integers(0, 2**31))
 def test_fused_superposition_equals_matrix_product_then_lapack(n_channels, n_points,
