@@ -80,26 +80,35 @@ def track_forces(n_samples: int) -> np.ndarray:
 
 
 class TimedRainflow(StreamingRainflow):
-    """The counter, with the CPU time of its two passes kept: the scan (for a stress source:
-    superposition, measure and reversal scan) and the count (the counting loop and damage)."""
+    """The counter, with the CPU time of its stress sources' scans (superposition, measure
+    and reversal scan, :class:`TimedSource`) and of its counting passes (the counting loop
+    and damage) kept in ``cpu_s``."""
 
     def __init__(self, *args, **kwargs):
         super().__init__(*args, **kwargs)
         self.cpu_s = {"scan": 0.0, "count": 0.0}
 
-    def _scan(self, *args):
+    def _count(self, *args):
         started = time.process_time()
         try:
-            return super()._scan(*args)
-        finally:
-            self.cpu_s["scan"] += time.process_time() - started
-
-    def _count_scanned(self, *args):
-        started = time.process_time()
-        try:
-            return super()._count_scanned(*args)
+            return super()._count(*args)
         finally:
             self.cpu_s["count"] += time.process_time() - started
+
+
+class TimedSource(SuperposedStress):
+    """A SuperposedStress whose scans add their CPU time to ``cpu_s["scan"]``."""
+
+    def __init__(self, cpu_s, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self.cpu_s = cpu_s
+
+    def scan(self, *args):
+        started = time.process_time()
+        try:
+            return super().scan(*args)
+        finally:
+            self.cpu_s["scan"] += time.process_time() - started
 
 
 def count(table, forces, fused: bool, dtype=np.float64):
@@ -114,7 +123,7 @@ def count(table, forces, fused: bool, dtype=np.float64):
         part = forces[r0:r0 + BLOCK]
         t0, c0 = time.perf_counter(), time.process_time()
         if fused:
-            stress = SuperposedStress(table, part, MEASURE, threads=1)
+            stress = TimedSource(monitor.stream.cpu_s, table, part, MEASURE, threads=1)
         else:
             stress = table.superpose(part, MEASURE, threads=1)
             stress = stress if dtype == np.float64 else stress.astype(dtype)
