@@ -160,6 +160,29 @@ def serial_fraction(forces, unit, block, fm, through_monitor):
     return s, 1.0 / (s + (1.0 - s) / 2.0)
 
 
+def thread_breakdown(forces, unit, block, fm, threads):
+    """Where the wall time of ``threads``-thread pushes goes: (wall, the calling thread's CPU
+    in and outside the kernels, the other threads' kernel CPU, the share of the wall that no
+    thread's CPU accounts for). That share is waiting (hand-overs, a worker waiting for a
+    core); if it is small and the scaling still poor, the kernels themselves run slower side
+    by side (shared caches, memory)."""
+    counter = StreamingRainflow(unit.shape[1], model=fm, threads=threads)
+    wall = cpu = 0.0
+    with KernelClock() as clock:
+        for c0 in range(0, forces.shape[0], 1000):
+            stress = forces[c0:c0 + 1000] @ unit
+            for r0 in range(0, stress.shape[0], block):
+                t, p = time.thread_time(), time.perf_counter()
+                counter.push(stress[r0:r0 + block])
+                cpu += time.thread_time() - t
+                wall += time.perf_counter() - p
+    me = threading.get_ident()
+    main_kernels = clock.seconds.get(me, 0.0)
+    others = [v for k, v in clock.seconds.items() if k != me]
+    busiest = max([cpu] + others)
+    return wall, main_kernels, cpu - main_kernels, sum(others), max(0.0, 1.0 - busiest / wall)
+
+
 def damage_from_pairs(fm, a, b, count):
     a, b = np.asarray(a, float), np.asarray(b, float)
     return fm.cycle_damage(np.abs(a - b), 0.5 * (a + b), count).sum()
@@ -273,6 +296,13 @@ def run_workload(title, forces, n_hot, n_peer, fm, rng, threads, repeats):
             s, bound = min(serial_fraction(forces, unit, block, fm, through_monitor) for _ in range(repeats))
             print(f"blocks of {block}, {path}: serial fraction s = {100 * s:.2f} % of one thread's CPU outside the "
                   f"GIL-free kernels (best of {repeats}): 2 threads at most {bound:.2f}x")
+    if threads > 1:
+        for block in (100, 1000):
+            wall, kern, outside, others, waiting = thread_breakdown(forces, unit, block, fm, threads)
+            print(f"blocks of {block}, {threads} threads: wall {wall:.3f} s; calling thread CPU {kern:.3f} s in the "
+                  f"kernels + {outside:.3f} s outside; other threads {others:.3f} s in the kernels; "
+                  f"{100 * waiting:.0f} % of the wall not covered by the busiest thread's CPU (waiting); "
+                  f"load {os.getloadavg()[0]:.2f}")
     for block in (100, 1000):
         best = rate[block, threads]
         scaling = best / rate[block, 1]
