@@ -29,6 +29,7 @@ import io
 import os
 import re
 import struct
+import threading
 import warnings
 import zlib
 from itertools import repeat
@@ -126,11 +127,16 @@ def _read(stream, n: int) -> bytes:
     return data
 
 
-def _read_into(stream, n: int, scratch: bytearray) -> memoryview:
-    """The next ``n`` bytes of ``stream`` in ``scratch`` (grown as needed, reused: for a
-    compressed chunk, which is only needed until it is decompressed)."""
-    if len(scratch) < n:
-        scratch.extend(bytes(n - len(scratch)))
+_SCRATCH = threading.local()
+
+
+def _read_chunk(stream, n: int) -> memoryview:
+    """The next ``n`` bytes of ``stream`` (a compressed chunk, only needed until it is
+    decompressed) in this thread's scratch buffer, grown as needed and reused from chunk
+    to chunk and file to file (no fresh allocation per chunk)."""
+    scratch = getattr(_SCRATCH, "buffer", None)
+    if scratch is None or len(scratch) < n:
+        scratch = _SCRATCH.buffer = bytearray(max(n, 2 * len(scratch or b"")))
     view = memoryview(scratch)[:n]
     got = stream.readinto(view)
     if got != n:
@@ -152,18 +158,61 @@ def _chunk_records(body: memoryview, zstd: zstandard.ZstdDecompressor) -> memory
         raise _Damage(f"a chunk's records take {length} bytes, its record {len(body) - start}")
     packed = body[start:]
     if compression == "zstd":
-        data = zstd.decompress(packed, max_output_size=size)
+        data = _zstd_into_pool(zstd, packed, size)
     elif compression == "lz4":
         data = lz4.frame.decompress(packed)
     elif compression == "":
-        data = bytes(packed)
+        data = bytes(packed)            # a copy: the scratch buffer is reused
     else:
         raise _Damage(f"a chunk compressed with {compression!r} (this reader knows zstd, lz4, none)")
     if len(data) != size:
         raise _Damage(f"a chunk decompresses to {len(data)} bytes, its record says {size}")
     if crc and zlib.crc32(data) != crc:
         raise _Damage("a chunk fails its CRC")
-    return memoryview(data)
+    return data if isinstance(data, memoryview) else memoryview(data)
+
+
+#: Decompression buffers kept per thread for reuse.
+POOL_SIZE = 3
+
+
+def _zstd_into_pool(zstd: zstandard.ZstdDecompressor, packed: memoryview, size: int) -> memoryview:
+    """A zstd chunk decompressed into a buffer of this thread's pool, as a read-only view.
+
+    A fresh buffer per chunk costs its page faults (~40 % of the decompression itself for
+    768 KiB chunks). A pooled buffer is reused only when nothing refers to it any more: the
+    views of the messages decoded from it (their numpy arrays) export its memory, and a
+    bytearray with exports refuses to change size, which is the test; a message kept by
+    its reader therefore keeps its chunk, as with a buffer of its own."""
+    pool = getattr(_SCRATCH, "pool", None)
+    if pool is None:
+        pool = _SCRATCH.pool = []
+    for buffer in pool:
+        try:
+            if len(buffer) < size:
+                buffer.extend(bytes(size - len(buffer)))
+            else:
+                buffer.append(0)
+                del buffer[-1]
+            break
+        except BufferError:         # exported: still in use
+            continue
+    else:
+        buffer = bytearray(size)
+        if len(pool) < POOL_SIZE:
+            pool.append(buffer)
+    view = memoryview(buffer)[:size]
+    reader = zstd.stream_reader(packed)
+    got = 0
+    while got < size:
+        n = reader.readinto(view[got:])
+        if not n:
+            break
+        got += n
+    if got != size or reader.readinto(bytearray(1)):
+        raise _Damage(f"a chunk decompresses to {'more than ' if got == size else ''}{got} bytes, "
+                      f"its record says {size}")
+    return view.toreadonly()
 
 
 def iter_raw_records(path: str, strict: bool = False, chunks: bool = True) -> Iterator[tuple[int, memoryview]]:
@@ -205,7 +254,7 @@ def _walk(path: str, strict: bool, chunks: bool = True) -> Iterator[tuple[memory
                     raise _Damage("ends before its footer" if not head else "ends inside a record header")
                 opcode, length = _RECORD_HEAD.unpack(head)
                 if opcode == _OP_CHUNK and in_data and chunks:
-                    records = _chunk_records(memoryview(_read(stream, length)), zstd)
+                    records = _chunk_records(_read_chunk(stream, length), zstd)
                     yield records, _frames(records)
                 elif opcode in _WANTED and in_data:
                     yield memoryview(_read(stream, length)), [(opcode, 0, length, 1, 1)]

@@ -181,3 +181,22 @@ def _nth(data: bytes, opcode: bytes, n: int) -> int:
                 return at + 9
         at += 9 + length
     raise AssertionError("no such record")
+
+
+def test_kept_messages_keep_their_chunk_while_later_chunks_reuse_the_free_buffers(tmp_path):
+    """zstd chunks are decompressed into a per-thread pool of buffers: a buffer goes back to
+    use only when no message of its chunk is held. Kept messages (all of them, or every
+    tenth) read the same after the whole file as when they were read."""
+    blocks = [("/bogie/forces", FORCE_TYPE, FORCE_DEFINITION, force_block(k)) for k in range(60)]
+    path = write(tmp_path / "f.mcap", blocks, chunk_size=20_000)
+    assert sum(1 for _ in _walk(str(path), False)) > 10                    # many chunks
+    expected = [np.asarray(value["data_n"]) for _, _, _, value in blocks]
+    assert_as_mcap_ros2(path)                                             # every message kept
+    kept = []
+    for k, recorded in enumerate(read_messages(str(path), numpy_arrays=True)):
+        np.testing.assert_array_equal(recorded.message.data_n, expected[k])
+        if k % 10 == 0:
+            kept.append((k, recorded))
+    for k, recorded in kept:
+        assert recorded.message.sequence == k and not recorded.message.data_n.flags.writeable
+        np.testing.assert_array_equal(recorded.message.data_n, expected[k])
