@@ -10,10 +10,12 @@ views of the payload: the fast path for force and stress blocks).
 
 Speed. A force block of 100 x 6 samples is a 4.8 kB message, so the cost per message
 decides: the walk frames each record with one ``struct`` call on a ``memoryview`` of the
-decompressed chunk (no record objects, no copies of payloads), skips the channels not
-asked for before decoding, and decodes with a function generated for the type
-(:mod:`bogie_recording.cdr`). ``bench/bench_fleet.py`` measures it beside mcap-ros2-support
-and beside the chunks' decompression alone.
+decompressed chunk (no record objects, no copies of payloads) and a run of messages of one
+channel and length with one numpy comparison, skips the channels not asked for before
+decoding, and decodes a chunk's messages of one channel and size at once
+(:mod:`bogie_recording.cdr_batch`), the others with a function generated for the type
+(:mod:`bogie_recording.cdr`). ``bench/bench_bag_decoding.py`` measures it beside the
+decompression alone, message by message, mcap's reader and mcap-ros2-support.
 
 Crash tolerance. A file whose writer was killed has no summary section and no footer;
 the ``mcap`` package's indexed reader needs the footer, and this version (1.6) has no
