@@ -10,7 +10,8 @@ DAMAGING_SN, so equal damages are not equal zeros).  Printed side by side:
 * bag decoding [MB/s per core]: the project's reader (``read_messages(...,
   numpy_arrays=True)``: CDR arrays as numpy views) against mcap-ros2-support's decoder,
   on one process, and the floor under it: the walk over the records alone (the chunks'
-  zstd decompression and CRC); MB are the bags' file bytes; best of 3;
+  zstd decompression and CRC); MB are the bags' file bytes, per CPU-second; best of 3
+  (``bench_bag_decoding.py`` says where the reader's time goes);
 * the pipeline [x real time per core] at 50 hotspots: the serial ``bogie life`` path
   (``life_cli.read_bag`` bag by bag, one thread) and ``bogie fleet`` on 1 and 2 worker
   processes (its figure divided by the workers), and the 1 -> 2 workers speed-up; each
@@ -107,13 +108,14 @@ def bag_bytes(bags) -> int:
 
 
 def best_rate(bags, run, repeats: int = 3) -> float:
-    """MB/s of ``run(bag)`` over every bag, the best of ``repeats`` passes (one process)."""
+    """MB/s of ``run(bag)`` over every bag per CPU-second of this (one-threaded) process, the
+    best of ``repeats`` passes: per core, and less sensitive to other processes than the wall."""
     best = float("inf")
     for _ in range(repeats):
-        started = time.perf_counter()
+        started = time.process_time()
         for bag in bags:
             run(bag)
-        best = min(best, time.perf_counter() - started)
+        best = min(best, time.process_time() - started)
     return bag_bytes(bags) / 1e6 / best
 
 

@@ -129,7 +129,7 @@ class BatchDecoder:
         plans = {byte: definition_plan(definition, type_name, order) for byte, order in BYTE_ORDERS.items()}
         self.batchable = _batchable(plans[1])
         self.roots = {byte: (_Node(plan), BYTE_ORDERS[byte]) for byte, plan in plans.items()} if self.batchable else {}
-        # (byte order, payload size) -> (shared byte offsets, their bytes, fields): the last layout seen
+        # (byte order, payload size) -> (windows of shared bytes, fields): the last layout seen
         self._layouts: dict[tuple[str, int], tuple] = {}
 
     def __call__(self, chunk: memoryview, starts, size: int) -> list | None:
@@ -145,18 +145,48 @@ class BatchDecoder:
         node, order = self.roots[chunk[first + 1]]
         rows = _rows(chunk, starts, size)
         known = self._layouts.get((order, size))
-        if known is None or not (rows[0, known[0]] == known[1]).all():
+        if known is None or not _same(rows[:1], known[0]):
             layout = _Layout(chunk[first:first + size], order)
             try:
                 fields, _ = layout.walk(node, ENCAPSULATION)
             except (CdrError, UnicodeDecodeError):
                 return None
-            shared = np.concatenate([np.arange(a, b) for a, b in layout.shared])
-            known = self._layouts[(order, size)] = (shared, rows[0, shared].copy(), fields)
-        shared, expected, fields = known
-        if not (rows[:, shared] == expected).all():
+            known = self._layouts[(order, size)] = (_windows(layout.shared, rows[0]), fields)
+        windows, fields = known
+        if not _same(rows, windows):
             return None
         return _messages(node, fields, rows)
+
+
+def _windows(shared: list[tuple[int, int]], first: np.ndarray, gap: int = 32) -> list[tuple]:
+    """The shared byte ranges of a layout merged into windows across gaps of up to ``gap``
+    bytes (scalars, padding): ``(start, stop, the first payload's bytes, True where a byte
+    need not be shared)``; comparing a window's slice of every row costs a few numpy calls
+    where gathering the bytes one by one cost several times that."""
+    merged: list[list[int]] = []
+    for a, b in sorted(shared):
+        if merged and a - merged[-1][1] <= gap:
+            merged[-1][1] = max(merged[-1][1], b)
+        else:
+            merged.append([a, b])
+    windows = []
+    for a, b in merged:
+        free = np.ones(b - a, bool)
+        for lo, hi in shared:
+            if a <= lo and hi <= b:
+                free[lo - a:hi - a] = False
+        windows.append((a, b, first[a:b].copy(), free))
+    return windows
+
+
+def _same(rows: np.ndarray, windows: list[tuple]) -> bool:
+    """Whether every row has the shared bytes of ``windows``."""
+    for a, b, expected, free in windows:
+        equal = rows[:, a:b] == expected
+        equal |= free
+        if not equal.all():
+            return False
+    return True
 
 
 def _rows(chunk: memoryview, starts, size: int) -> np.ndarray:
