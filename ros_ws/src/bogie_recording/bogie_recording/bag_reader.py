@@ -136,9 +136,14 @@ def _read_chunk(stream, n: int) -> memoryview:
     """The next ``n`` bytes of ``stream`` (a compressed chunk, only needed until it is
     decompressed) in this thread's scratch buffer, grown as needed and reused from chunk
     to chunk and file to file (no fresh allocation per chunk)."""
+    left = os.fstat(stream.fileno()).st_size - stream.tell()
+    if n > left:                        # a cut file, or a damaged length: nothing to allocate
+        raise _Damage(f"ends inside a record ({left} of {n} bytes)")
     scratch = getattr(_SCRATCH, "buffer", None)
-    if scratch is None or len(scratch) < n:
-        scratch = _SCRATCH.buffer = bytearray(max(n, 2 * len(scratch or b"")))
+    if n > POOLED_BYTES:
+        scratch = bytearray(n)          # a huge chunk (another writer's): not kept
+    elif scratch is None or len(scratch) < n:
+        scratch = _SCRATCH.buffer = bytearray(min(max(n, 2 * len(scratch or b"")), POOLED_BYTES))
     view = memoryview(scratch)[:n]
     got = stream.readinto(view)
     if got != n:
@@ -174,8 +179,9 @@ def _chunk_records(body: memoryview, zstd: zstandard.ZstdDecompressor) -> memory
     return data if isinstance(data, memoryview) else memoryview(data)
 
 
-#: Decompression buffers kept per thread for reuse.
-POOL_SIZE = 3
+#: Decompression buffers kept per thread for reuse, and the largest chunk kept in one (this
+#: recorder's chunks are 768 KiB; a larger chunk of another writer gets buffers of its own).
+POOL_SIZE, POOLED_BYTES = 3, 16 << 20
 
 
 def _zstd_into_pool(zstd: zstandard.ZstdDecompressor, packed: memoryview, size: int) -> memoryview:
@@ -189,7 +195,7 @@ def _zstd_into_pool(zstd: zstandard.ZstdDecompressor, packed: memoryview, size: 
     pool = getattr(_SCRATCH, "pool", None)
     if pool is None:
         pool = _SCRATCH.pool = []
-    for buffer in pool:
+    for buffer in pool if size <= POOLED_BYTES else ():
         try:
             if len(buffer) < size:
                 buffer.extend(bytes(size - len(buffer)))
@@ -201,7 +207,7 @@ def _zstd_into_pool(zstd: zstandard.ZstdDecompressor, packed: memoryview, size: 
             continue
     else:
         buffer = bytearray(size)
-        if len(pool) < POOL_SIZE:
+        if len(pool) < POOL_SIZE and size <= POOLED_BYTES:
             pool.append(buffer)
     view = memoryview(buffer)[:size]
     reader = zstd.stream_reader(packed)

@@ -200,3 +200,15 @@ def test_kept_messages_keep_their_chunk_while_later_chunks_reuse_the_free_buffer
     for k, recorded in kept:
         assert recorded.message.sequence == k and not recorded.message.data_n.flags.writeable
         np.testing.assert_array_equal(recorded.message.data_n, expected[k])
+
+
+def test_a_damaged_chunk_length_ends_the_read_without_allocating_it(tmp_path):
+    blocks = [("/bogie/forces", FORCE_TYPE, FORCE_DEFINITION, force_block(k)) for k in range(30)]
+    whole = bytearray(write(tmp_path / "f.mcap", blocks, chunk_size=50_000).read_bytes())
+    second = _nth(bytes(whole), b"\x06", 2) - 9                 # the second chunk's record head
+    struct.pack_into("<Q", whole, second + 1, 2 ** 60)          # its length: 1 EiB
+    bad = tmp_path / "bad.mcap"
+    bad.write_bytes(bytes(whole))
+    with pytest.warns(RuntimeWarning, match="ends inside a record"):
+        got = list(read_messages(str(bad), numpy_arrays=True))
+    assert 0 < len(got) < 30 and [m.message.sequence for m in got] == list(range(len(got)))
