@@ -503,11 +503,16 @@ class StreamingRainflow:
 
     def get_state(self):
         """The complete counting state as a dict of arrays (residues packed end to end)."""
-        used = [np.arange(o, o + n) for o, n in zip(self._offset, self._plen)]
-        idx = np.concatenate(used) if used else np.zeros(0, np.int64)
         state = {k: getattr(self, "_" + k).copy() for k in self._STATE_KEYS}
-        state.update(pool_v=self._pool_v[idx], n_samples=np.array(self.n_samples, dtype=np.int64))
+        state.update(pool_v=self._pool_v[self._packed_index(self._plen)],
+                     n_samples=np.array(self.n_samples, dtype=np.int64))
         return state
+
+    def _packed_index(self, plen):
+        """Pool positions of ``plen[c]`` points of every channel, channel after channel: the
+        residues packed end to end (no loop over the channels: the whole frame has 72,448)."""
+        within = np.arange(int(plen.sum())) - np.repeat(np.cumsum(plen) - plen, plen)
+        return np.repeat(self._offset, plen) + within
 
     @classmethod
     def from_state(cls, state, model=None, max_residue=1 << 20, initial_capacity=96, threads=None):
@@ -530,10 +535,7 @@ class StreamingRainflow:
         obj = cls(n, model=model, initial_capacity=cap, max_residue=max_residue, threads=threads)
         for k in cls._STATE_KEYS:
             getattr(obj, "_" + k)[:] = arrays[k]
-        ends = np.cumsum(plen)
-        for c in range(n):
-            o = obj._offset[c]
-            obj._pool_v[o:o + plen[c]] = pool_v[ends[c] - plen[c]:ends[c]]
+        obj._pool_v[obj._packed_index(plen)] = pool_v
         obj.n_samples = n_samples
         obj._residue_bound = int(plen.max(initial=0))
         return obj

@@ -74,7 +74,10 @@ the record ranges of the history (tens of points for a stationary load) but by o
 point per reversal for an exactly repeating constant amplitude (ties close with
 X >= Y), so segments of such signals should be kept short.
 """
+from itertools import chain
+
 import numpy as np
+from numba import njit
 
 from . import _kernel
 from .rainflow import StreamingRainflow, _Shard
@@ -196,7 +199,8 @@ class SegmentRainflow(StreamingRainflow):
         if head_len.shape != (obj.n_channels,) or head_v.size != head_len.sum() or np.any(head_len < 0) or \
                 any(a.shape != (obj.n_channels,) for a in extra.values()):
             raise ValueError("state: head arrays are inconsistent")
-        obj._head_v = [part.tolist() for part in np.split(head_v, np.cumsum(head_len)[:-1])]
+        flat, ends = head_v.tolist(), np.cumsum(head_len).tolist()
+        obj._head_v = [flat[e - n:e] for e, n in zip(ends, head_len.tolist())]
         obj._hsum, obj._hcomp, obj._fullmax = extra["hsum"], extra["hcomp"], extra["fullmax"]
         return obj
 
@@ -239,25 +243,46 @@ def _check_operands(a, b):
 def _neumaier_add(s, comp, s2, comp2):
     """(s, comp) + (s2, comp2), per channel, with one compensated step (see ``_kernel._neumaier``)."""
     s, comp = s.copy(), comp.copy()
-    for c in range(s.size):
-        s[c], comp[c] = _kernel._neumaier(s[c], comp[c], s2[c])
+    _neumaier_steps(s, comp, s2)
     return s, comp + comp2
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _neumaier_steps(s, comp, x):
+    """``_kernel._neumaier`` of every channel in one compiled loop (a Python loop over the whole
+    frame's 72,448 channels took 0.4 s per combine)."""
+    for c in range(s.size):
+        s[c], comp[c] = _kernel._neumaier(s[c], comp[c], x[c])
+
+
+def _within(lengths):
+    """(owner, position) of every item of consecutive runs of ``lengths`` items: the run each
+    belongs to and its place in that run (vectorised: no loop over the channels)."""
+    owner = np.repeat(np.arange(lengths.size), lengths)
+    return owner, np.arange(owner.size) - np.repeat(np.cumsum(lengths) - lengths, lengths)
 
 
 def _residue_block(b, shift):
     """``b``'s complete residues as a block (rows: points; a short channel repeats its pending
     point, a plateau that changes nothing) and, with ``record_cycles``, each row's global
-    sample index in the whole history (``shift`` = samples before ``b``)."""
-    points = [b.extended_residue(c) for c in range(b.n_channels)]
-    rows = max(p.size for p in points)
-    block = np.empty((rows, b.n_channels))
-    index = np.empty((rows, b.n_channels), dtype=np.int64) if b.record_cycles else None
-    for c, p in enumerate(points):
-        block[:p.size, c], block[p.size:, c] = p, p[-1]
-        if index is not None:
-            idx = np.concatenate([b._head_i[c], b.residue_indices(c)]).astype(np.int64)
-            idx[0] = b._lead_end[c] if shift else 0      # b's first point: end of its leading plateau
-            index[:p.size, c], index[p.size:, c] = idx + shift, idx[-1] + shift
+    sample index in the whole history (``shift`` = samples before ``b``).
+
+    Column c is ``b.extended_residue(c)`` then its last point repeated, built for all the
+    channels at once (per channel, the whole frame's 72,448 took seconds per combine)."""
+    head_len, plen = b.head_lengths(), b._plen
+    rows = int((head_len + plen).max()) + 1
+    block = np.repeat(b._top_v[None, :], rows, axis=0)      # the pending point, below the rest
+    channel, row = _within(head_len)
+    block[row, channel] = np.fromiter(chain.from_iterable(b._head_v), dtype=np.float64, count=channel.size)
+    channel, row = _within(plen)
+    block[head_len[channel] + row, channel] = b._pool_v[b._offset[channel] + row]
+    if not b.record_cycles:
+        return block, None
+    index = np.empty((rows, b.n_channels), dtype=np.int64)
+    for c in range(b.n_channels):
+        idx = np.concatenate([b._head_i[c], b.residue_indices(c)]).astype(np.int64)
+        idx[0] = b._lead_end[c] if shift else 0      # b's first point: end of its leading plateau
+        index[:idx.size, c], index[idx.size:, c] = idx + shift, idx[-1] + shift
     return block, index
 
 
@@ -307,8 +332,9 @@ def combine(a, b):
 def _copied(value):
     if isinstance(value, (np.ndarray, _Shard)):     # a shard's working memory too: no two counters share it
         return value.copy()
-    if isinstance(value, list):
-        return [_copied(v) for v in value]
+    if isinstance(value, list):     # of lists or arrays (per channel), or of numbers (a channel's head)
+        return [_copied(v) for v in value] if value and isinstance(value[0], (list, np.ndarray, _Shard)) \
+            else list(value)
     return value
 
 
