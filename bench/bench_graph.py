@@ -31,10 +31,12 @@ as a block, so the rate bounds that work). The first
 
 Configurations
 * one process: ``bogie_bringup.graph.Graph`` (replay_node -> stress_node -> fatigue_node, no
-  recorder) with the SingleThreadedExecutor (``--multi`` adds rclpy's MultiThreadedExecutor);
+  recorder) with each executor of ``--executors`` (default: rclpy's EventsExecutor, the graph
+  runner's default, then its SingleThreadedExecutor, the default before; ``--multi`` adds
+  rclpy's MultiThreadedExecutor);
 * across processes: ``bogie_bringup.process_graph.ProcessGraph`` (``bogie run --processes``):
   replay, stress and fatigue (and the dashboard in the as-fast-as-possible runs) each in its
-  own process;
+  own process, spun by each executor of ``--executors``;
 * live: the replay node at ``rate: 1`` (paced like the train); as fast as possible: ``rate: 0``
   behind the graph's flow gate (in one process or across processes). Speed-up = force time
   replayed / wall time from the first publication to the arrival of the state covering the
@@ -45,6 +47,11 @@ Configurations
   printed (target p95 <= 100 ms); one more one-process run without it shows what its share
   of the one process costs the graph.
 
+Besides wall time, every run reports the CPU time per block of all the graph's processes
+together (this one included, from the first publication to the end; per process across
+processes): wall time on a shared machine is stretched by the other jobs, CPU time much less,
+so the A/B ratios of a loaded run are read there.
+
 Every run has its own ROS domain id. A configuration that fails (stalls, misses blocks) is
 a row saying so, and the benchmark goes on. The machine is shared (2 cores, other engineers'
 jobs): figures are noisy; the load average is printed.
@@ -52,6 +59,7 @@ jobs): figures are noisy; the load average is printed.
     python bench/bench_graph.py            # 30 s live per configuration, 60 s of forces AFAP
     python bench/bench_graph.py --quick    # 10 s live, 20 s of forces AFAP
     python bench/bench_graph.py --quick --sample-rate-hz 1000   # the former workload: 1 kHz, 100 per block
+    python bench/bench_graph.py --quick --block-size 250 --skip-processes   # longer blocks
 """
 from __future__ import annotations
 
@@ -164,10 +172,26 @@ def write_params(directory: Path, log: Path, table: Path, rate: float, state_rat
 class Timeline:
     """Publication times per force sequence and the fatigue states seen, on time.monotonic()."""
 
-    def __init__(self) -> None:
+    def __init__(self, cpu_clock: Callable[[], dict[str, float]] | None = None) -> None:
+        self.cpu_clock = cpu_clock   # CPU seconds so far per process of the graph (CpuClock)
+        self.cpu_at_first: dict[str, float] | None = None
+        self.cpu_s: dict[str, float] = {}   # from the first publication to the end of the run
         self.published: dict[int, float] = {}
         self.accepted: dict[int, float] = {}   # in-process only: fatigue monitor accepted
         self.states: list[tuple[float, int, int, int, int]] = []  # t, accepted, last seq, gaps, rejected
+
+    def publication(self, sequence: int) -> None:
+        """A force block went out now (the first one also starts the CPU count)."""
+        if self.cpu_at_first is None and self.cpu_clock is not None:
+            self.cpu_at_first = self.cpu_clock()
+        self.published.setdefault(sequence, time.monotonic())
+
+    def cpu_since_first(self) -> dict[str, float]:
+        """CPU seconds per process of the graph since the first publication ({} if unknown)."""
+        if self.cpu_at_first is None:
+            return {}
+        now = self.cpu_clock()
+        return {name: now[name] - self.cpu_at_first.get(name, 0.0) for name in now}
 
     def covered_at(self) -> dict[int, float]:
         """For each force sequence, the arrival time of the first state that includes it."""
@@ -232,7 +256,7 @@ def observer_node(context, timeline: Timeline, forces: bool = False):
                                 msg.sequence_gaps, msg.blocks_rejected))
 
     def on_forces(msg):
-        timeline.published.setdefault(msg.sequence, time.monotonic())
+        timeline.publication(msg.sequence)
 
     node.create_subscription(FatigueState, topics.FATIGUE_STATE, on_state, STATE_QOS)
     if forces:
@@ -245,7 +269,7 @@ def time_publisher(publisher, timeline: Timeline) -> None:
     publish = publisher.publish
 
     def timed(msg):
-        timeline.published[msg.sequence] = time.monotonic()
+        timeline.publication(msg.sequence)
         publish(msg)
 
     publisher.publish = timed
@@ -311,9 +335,34 @@ class Cores:
         os.sched_setaffinity(0, self.saved)
 
 
+def process_cpu_s(pid: int) -> float:
+    """CPU seconds (user + system) process ``pid`` has used so far (Linux /proc)."""
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+class CpuClock:
+    """CPU seconds so far of this process ("runner") and of each node process of ``graph``
+    (a ProcessGraph; none for a Graph, whose nodes are in this process): load-proof where wall
+    time is not (another job's share of the cores stretches wall time, not CPU time)."""
+
+    def __init__(self, graph=None):
+        self.graph = graph
+
+    def __call__(self) -> dict[str, float]:
+        out = {"runner": time.process_time()}
+        for name, process in getattr(self.graph, "processes", {}).items():
+            try:
+                out[name] = process_cpu_s(process.pid)
+            except (OSError, IndexError, ValueError):   # ended
+                pass
+        return out
+
+
 @dataclass
 class Run:
-    """What one configuration's run measured: its timeline and the dashboard's response times."""
+    """What one configuration's run measured: its timeline (with the CPU seconds per process,
+    ``Timeline.cpu_s``) and the dashboard's response times."""
 
     timeline: Timeline
     dashboard: DashboardPoller | None = None
@@ -329,6 +378,7 @@ def run_to_end(graph, timeout_s: float, dashboard_url: str | None, what: str,
         if not graph.run(timeout_s=timeout_s, settle_s=0.3):
             raise RuntimeError(f"{what}: not finished within {timeout_s} s ({timeline.last_covered() + 1} of "
                                f"{len(timeline.published)} published blocks in a fatigue state)")
+        timeline.cpu_s = timeline.cpu_since_first()
     finally:
         if poller is not None:
             poller.stop()
@@ -341,7 +391,7 @@ def run_in_process(params: Path, executor: str, duration_s: float, timeout_s: fl
     """Graph(params, executor) to the end (drained) on ``cores`` cores; the timeline."""
     from bogie_bringup.graph import Graph
 
-    timeline = Timeline()
+    timeline = Timeline(CpuClock())
     with Cores(cores), Graph(params, domain_id=next_domain_id(), executor=executor) as graph:
         observer = observer_node(graph.context, timeline)
         graph.executor.add_node(observer)
@@ -359,13 +409,15 @@ def run_in_process(params: Path, executor: str, duration_s: float, timeout_s: fl
 
 # --------------------------------------------------------------------- across processes
 def run_across_processes(params: Path, duration_s: float, timeout_s: float, log_dir: Path,
-                         cores: int | None = None, dashboard: bool = False) -> Run:
+                         cores: int | None = None, dashboard: bool = False, executor: str = "single") -> Run:
     """ProcessGraph(params) (``bogie run --processes``) to the end on ``cores`` cores; the
     observer in this process takes the force blocks' arrival as their publication."""
     from bogie_bringup.process_graph import ProcessGraph
 
     timeline = Timeline()
-    with Cores(cores), ProcessGraph(params, domain_id=next_domain_id(), log_dir=log_dir) as graph:
+    with Cores(cores), ProcessGraph(params, domain_id=next_domain_id(), log_dir=log_dir,
+                                    executor=executor) as graph:
+        timeline.cpu_clock = CpuClock(graph)
         observer = observer_node(graph.context, timeline, forces=True)
         graph.executor.add_node(observer)
         graph.start()
@@ -467,13 +519,29 @@ def ms(x: float) -> str:
     return f"{x * 1e3:8.2f}"
 
 
+def cpu_per_block(run: Run, duration_s: float) -> str:
+    """CPU [ms] per block of every process of the graph together (the benchmark's own process,
+    with the observer, included), from the first publication to the end."""
+    cpu = run.timeline.cpu_s
+    return f"{ms(sum(cpu.values()) / n_blocks_of(duration_s))}" if cpu else f"{'-':>8}"
+
+
+def cpu_breakdown(label: str, run: Run, duration_s: float) -> str:
+    """CPU [ms] per block of each process, for a graph across processes ('' in one process)."""
+    cpu = run.timeline.cpu_s
+    if len(cpu) < 2:
+        return ""
+    parts = ", ".join(f"{name} {cpu[name] * 1e3 / n_blocks_of(duration_s):.2f}" for name in cpu)
+    return f"  {label}: CPU per block by process [ms]: {parts}"
+
+
 def latency_row(label: str, run: Run, duration_s: float) -> str:
     state, accept = run.timeline.latencies(WARMUP_BLOCKS)
     ok = np.percentile(state, 50) <= TARGET_P50_S and np.percentile(state, 99) <= TARGET_P99_S
     acc = (f"{ms(np.percentile(accept, 50))} {ms(np.percentile(accept, 99))}" if len(accept)
            else f"{'-':>8} {'-':>8}")
-    return (f"{label:<34} {len(state):6d} {ms(np.percentile(state, 50))} {ms(np.percentile(state, 99))} "
-            f"{ms(state.max())} {acc}   {'yes' if ok else 'NO'}")
+    return (f"{label:<44} {len(state):6d} {ms(np.percentile(state, 50))} {ms(np.percentile(state, 99))} "
+            f"{ms(state.max())} {acc} {cpu_per_block(run, duration_s)}   {'yes' if ok else 'NO'}")
 
 
 def speed_row(label: str, cores: int, run: Run, afap_s: float) -> tuple[str, float]:
@@ -484,8 +552,8 @@ def speed_row(label: str, cores: int, run: Run, afap_s: float) -> tuple[str, flo
             if d.size else f"{'-':>8} {'-':>8} {'-':>8} {0:5d}")
     dash_ok = run.dashboard is None or (d.size and np.percentile(d, 95) <= TARGET_DASHBOARD_P95_S)
     ok = speedup >= TARGET_SPEEDUP and dash_ok
-    return (f"{label:<34} {cores:5d} {wall:9.2f} {speedup:12.2f} {n_blocks_of(afap_s) / wall:9.1f} {dash}   "
-            f"{'yes' if ok else 'NO'}"), speedup
+    return (f"{label:<44} {cores:5d} {wall:9.2f} {speedup:12.2f} {n_blocks_of(afap_s) / wall:9.1f} "
+            f"{cpu_per_block(run, afap_s)} {dash}   {'yes' if ok else 'NO'}"), speedup
 
 
 def survived(measure: Callable):
@@ -500,7 +568,7 @@ def survived(measure: Callable):
 
 
 def failed_row(label: str, reason: str) -> str:
-    return f"{label:<34} NO: {reason}"
+    return f"{label:<44} NO: {reason}"
 
 
 def main(argv=None) -> int:
@@ -515,11 +583,19 @@ def main(argv=None) -> int:
                         help="stress_node measure (default: the default scenario's signed_von_mises)")
     parser.add_argument("--skip-processes", action="store_true", help="only the in-process runs")
     parser.add_argument("--multi", action="store_true", help="also rclpy's MultiThreadedExecutor in one process")
+    parser.add_argument("--executors", default="events,single",
+                        help="executors of the graph and its node processes, comma-separated (default "
+                             "events,single: the graph runner's default, then rclpy's SingleThreadedExecutor, the "
+                             "default before; the first one also runs on 1 core and without the dashboard)")
+    parser.add_argument("--block-size", type=int, default=BLOCK_SIZE,
+                        help=f"samples per force block (default {BLOCK_SIZE}: {BLOCK_SIZE / SIMULATED_RATE_HZ * 1e3:g} "
+                             "ms at 10 kHz)")
     parser.add_argument("--sample-rate-hz", type=float, default=SIMULATED_RATE_HZ,
                         help="rate of the replayed forces (default 10000; 1000: the former benchmark's, decimated)")
     args = parser.parse_args(argv)
-    global SAMPLE_RATE_HZ, WARMUP_BLOCKS
+    global SAMPLE_RATE_HZ, WARMUP_BLOCKS, BLOCK_SIZE
     SAMPLE_RATE_HZ = args.sample_rate_hz
+    BLOCK_SIZE = args.block_size
     WARMUP_BLOCKS = int(WARMUP_S * SAMPLE_RATE_HZ / BLOCK_SIZE)
     live_s = args.live_s or (10.0 if args.quick else 30.0)
     afap_s = args.afap_s or (20.0 if args.quick else 60.0)
@@ -533,34 +609,50 @@ def main(argv=None) -> int:
     load_before = os.getloadavg()
 
     print("stage costs ...", flush=True)
-    costs = stage_costs(live_params, live_log)
-    executors = ("single", "multi") if args.multi else ("single",)
-    live_runs = [(f"one process, {executor}-threaded",
+    costs = stage_costs(live_params, live_log, n_blocks=min(30, n_blocks_of(live_s) - 1))
+    executors = tuple(dict.fromkeys(args.executors.split(","))) + (("multi",) if args.multi else ())
+    first = executors[0]
+    live_runs = [(f"one process, {executor}",
                   lambda executor=executor: run_in_process(live_params, executor, live_s, live_s * 3 + 60))
                  for executor in executors]
-    afap_runs = [(f"one process, {executor}-threaded", n,
+    afap_runs = [(f"one process, {executor}", n,
                   lambda executor=executor, n=n: run_in_process(afap_params, executor, afap_s, afap_s * 10 + 120,
                                                                 cores=n, dashboard=True))
-                 for executor in executors for n in sorted({1, cores})]
+                 for executor in executors for n in (sorted({1, cores}) if executor == first else (cores,))]
     # Without the dashboard: what the dashboard's share of the one process costs the graph.
     afap_bare = write_params(work, afap_log, table, 0.0, args.state_rate_hz, args.measure, dashboard=False)
-    afap_runs.append(("one process, single, no dashboard", cores,
-                      lambda: run_in_process(afap_bare, "single", afap_s, afap_s * 10 + 120, cores=cores)))
+    afap_runs.append((f"one process, {first}, no dashboard", cores,
+                      lambda: run_in_process(afap_bare, first, afap_s, afap_s * 10 + 120, cores=cores)))
     if not args.skip_processes:
-        live_runs.append(("across processes (bogie run --processes)",
-                          lambda: run_across_processes(live_params, live_s, live_s * 3 + 60, work / "live")))
-        afap_runs += [("across processes (bogie run --processes)", n,
-                       lambda n=n: run_across_processes(afap_params, afap_s, afap_s * 10 + 120, work / f"afap{n}",
-                                                        cores=n, dashboard=True))
-                      for n in sorted({1, cores})]
-    lat_rows, speed_rows, speedups = [], [], {}
+        node_executors = [executor for executor in executors if executor != "multi"]
+        live_runs += [(f"across processes, {executor}",
+                       lambda executor=executor: run_across_processes(live_params, live_s, live_s * 3 + 60,
+                                                                      work / f"live_{executor}", executor=executor))
+                      for executor in node_executors]
+        afap_runs += [(f"across processes, {executor}", n,
+                       lambda n=n, executor=executor: run_across_processes(
+                           afap_params, afap_s, afap_s * 10 + 120, work / f"afap{n}_{executor}", cores=n,
+                           dashboard=True, executor=executor))
+                      for executor in node_executors
+                      for n in (sorted({1, cores}) if executor == first else (cores,))]
+    lat_rows, speed_rows, speedups, breakdowns = [], [], {}, []
     for label, run in live_runs:
         print(f"live, {label} ...", flush=True)
-        row, failure = survived(lambda: latency_row(label, run(), live_s))
+
+        def measure(label=label, run=run):
+            result = run()
+            breakdowns.append(cpu_breakdown(f"live, {label}", result, live_s))
+            return latency_row(label, result, live_s)
+        row, failure = survived(measure)
         lat_rows.append(row or failed_row(label, failure))
     for label, n, run in afap_runs:
         print(f"as fast as possible, {label}, {n} core(s) ...", flush=True)
-        result, failure = survived(lambda: speed_row(label, n, run(), afap_s))
+
+        def measure(label=label, n=n, run=run):
+            result = run()
+            breakdowns.append(cpu_breakdown(f"as fast as possible, {label}, {n} core(s)", result, afap_s))
+            return speed_row(label, n, result, afap_s)
+        result, failure = survived(measure)
         speed_rows.append(result[0] if result else failed_row(f"{label} ({n} cores)", failure))
         if result:
             speedups[label, n] = result[1]
@@ -580,19 +672,27 @@ def main(argv=None) -> int:
     print()
     print(f"Latency, live: force block published -> first FatigueState including it [ms]   (targets: p50 <= "
           f"{TARGET_P50_S * 1e3:g}, p99 <= {TARGET_P99_S * 1e3:g})")
-    print(f"{'configuration':<34} {'blocks':>6} {'p50':>8} {'p99':>8} {'max':>8} {'acc p50':>8} {'acc p99':>8}   "
-          f"target met")
+    print(f"{'configuration':<44} {'blocks':>6} {'p50':>8} {'p99':>8} {'max':>8} {'acc p50':>8} {'acc p99':>8} "
+          f"{'CPU/blk':>8}   target met")
     for row in lat_rows:
         print(row)
-    print("  (acc = to the fatigue monitor having accepted the block, in-process only: no state timer in it)")
+    print("  (acc = to the fatigue monitor having accepted the block, in-process only: no state timer in it; "
+          "CPU/blk = CPU [ms] per block of every process of the graph together, this one included: what a "
+          "loaded machine does not stretch)")
     print()
     print(f"Sustained speed, as fast as possible: {afap_s:g} s of forces ({n_blocks_of(afap_s)} blocks), with the "
           f"dashboard asked for /state.json every {DASHBOARD_PERIOD_S * 1e3:g} ms   (targets: >= {TARGET_SPEEDUP:g}x "
           f"real time, dashboard p95 <= {TARGET_DASHBOARD_P95_S * 1e3:g} ms)")
-    print(f"{'configuration':<34} {'cores':>5} {'wall [s]':>9} {'x real time':>12} {'blocks/s':>9} "
-          f"{'dash p50':>8} {'dash p95':>8} {'dash max':>8} {'asked':>5}   target met")
+    print(f"{'configuration':<44} {'cores':>5} {'wall [s]':>9} {'x real time':>12} {'blocks/s':>9} "
+          f"{'CPU/blk':>8} {'dash p50':>8} {'dash p95':>8} {'dash max':>8} {'asked':>5}   target met")
     for row in speed_rows:
         print(row)
+    print()
+    for line in filter(None, breakdowns):
+        print(line)
+    print(f"  (runner = the benchmark's process: the observer of forces and states, the counters, the dashboard "
+          f"poller; real time needs at most {BLOCK_SIZE / SAMPLE_RATE_HZ * 1e3:g} ms of CPU per block per core "
+          f"used, and {BLOCK_SIZE / SAMPLE_RATE_HZ * 1e3 / TARGET_SPEEDUP:.2f} ms for {TARGET_SPEEDUP:g}x)")
     for label in dict.fromkeys(label for label, _n in speedups):
         if (label, 1) in speedups and (label, cores) in speedups and cores > 1:
             print(f"scaling 1 -> {cores} cores, {label}: {speedups[label, cores] / speedups[label, 1]:.2f}x")

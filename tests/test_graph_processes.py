@@ -1,4 +1,4 @@
-"""The graph in one process (both executors) gives the damage of the nodes run alone in
+"""The graph in one process (every executor) gives the damage of the nodes run alone in
 separate processes talking over DDS (issue 7: "test both ways and show they give the same damage").
 
 In-process runs are flow-gated; separate processes are not, so the test also checks that
@@ -60,20 +60,23 @@ def run_in_separate_processes(config, domain_id, context, log_dir):
         # The monitor subscribes to /bogie/forces too: 2 = monitor + stress node.
         _spin_until(executor, lambda: monitor.count_subscribers("/bogie/forces") >= 2
                     and monitor.count_subscribers("/bogie/stress") >= 1
-                    and monitor._client.service_is_ready(), 60.0, "stress and fatigue nodes")
+                    and monitor._client.service_is_ready(), COLD_START_S, "stress and fatigue nodes")
         start("dynamics_node")
-        _spin_until(executor, lambda: processes["dynamics_node"].poll() is not None, 120.0, "dynamics_node to end")
+        _spin_until(executor, lambda: processes["dynamics_node"].poll() is not None, COLD_START_S,
+                    "dynamics_node to end")
         dynamics_log = logs["dynamics_node"].read_text()
         assert processes["dynamics_node"].returncode == 0, dynamics_log
         published = int(re.search(r"finished: .* (\d+) blocks", dynamics_log).group(1))
         # On a cold start (CI: nothing compiled) the node processes compile their numba kernels
-        # inside their first blocks' callbacks, for longer than fetch_state's 10 s: wait while
-        # the fatigue node makes progress, up to 30 s without.
-        accepted, deadline = -1, time.monotonic() + 30.0
+        # inside their first blocks' callbacks, and on a loaded machine they get a share of a
+        # core: every wait is COLD_START_S (each ends as soon as its condition holds, so only a
+        # failing run waits that long). The fatigue node is waited for while it makes
+        # progress, and up to COLD_START_S without: the stress node may still be compiling.
+        accepted, deadline = -1, time.monotonic() + COLD_START_S
         while True:
             state = monitor.fetch_state(executor, timeout_s=COLD_START_S, write_checkpoint=False)
             if state.blocks_accepted > accepted:
-                accepted, deadline = state.blocks_accepted, time.monotonic() + 30.0
+                accepted, deadline = state.blocks_accepted, time.monotonic() + COLD_START_S
             if state.blocks_accepted >= published or time.monotonic() > deadline:
                 return state, published
             executor.spin_once(timeout_sec=0.2)
@@ -105,7 +108,7 @@ def test_one_process_and_separate_processes_give_the_same_damage(ros_context, ro
     assert (separate.blocks_accepted, separate.blocks_rejected, separate.sequence_gaps) == (published, 0, 0), \
         "blocks lost between the processes"
     assert np.max(separate.damage_with_residue) > 0
-    for executor in ("multi", "single"):
+    for executor in ("events", "multi", "single"):
         one = run_graph(batch, domain_id=_other_domain(ros_domain_id), quiet=True, executor=executor,
                         timeout_s=120)
         assert (one.blocks_accepted, one.sequence_gaps) == (published, 0), executor

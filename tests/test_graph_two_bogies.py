@@ -47,6 +47,36 @@ def test_each_chain_gives_the_damage_of_a_single_bogie_run(ros_domain_id, tmp_pa
     assert not any(topic.startswith("/bogie/") for topic in counts)
 
 
+@pytest.mark.slow
+def test_both_chains_across_processes_give_the_damage_of_one_process(ros_domain_id, tmp_path, make_config,
+                                                                     assert_same_damage):
+    """``bogie run --bogies leading,trailing --processes``: the simulation, a stress and a fatigue
+    process per bogie in its namespace and the recorder, each in its own process, behind the
+    flow gate over both chains. Same end as in one process: every block of both bogies accepted
+    and recorded, each bogie's checkpoint written, and each chain's damage that of the one-process
+    graph (whose chains are checked against single-bogie runs above)."""
+    recorder = {"output_dir": str(tmp_path / "bags"), "bag_name": "separate", "topics": ["/diagnostics"],
+                "pattern": ".*/bogie/(forces|stress)"}
+    config = make_config(tmp_path / "both.yaml", recorder=recorder)
+    checkpoint = tmp_path / "state" / "fatigue.ckpt"
+    checkpoint.parent.mkdir()
+    separate = run_graph_states(config, domain_id=ros_domain_id, quiet=True, timeout_s=600, bogies=BOGIES,
+                                processes=True, overrides={"fatigue_node": {"checkpoint.path": str(checkpoint)}})
+    assert sorted(p.name for p in checkpoint.parent.iterdir()) == ["fatigue.leading.ckpt", "fatigue.trailing.ckpt"]
+    counts = {}
+    for message in read_messages(str(tmp_path / "bags" / "separate")):
+        counts[message.topic] = counts.get(message.topic, 0) + 1
+    assert {topic: n for topic, n in counts.items() if "/bogie/" in topic} == {
+        f"/{bogie}/bogie/{kind}": 20 for bogie in BOGIES for kind in ("forces", "stress")}
+    one = run_graph_states(config, domain_id=ros_domain_id, quiet=True, timeout_s=600, bogies=BOGIES,
+                           processes=False, overrides={"recorder_node": {"bag_name": "one"}})
+    for bogie in BOGIES:
+        assert (separate[bogie].blocks_accepted, separate[bogie].sequence_gaps) == (20, 0)
+        assert max(separate[bogie].damage_with_residue) > 0
+        assert_same_damage(separate[bogie], one[bogie])
+    assert separate["leading"].last_run_id == separate["trailing"].last_run_id != ""
+
+
 def test_the_table_and_the_json_show_both_bogies(capsys):
     """print_bogie_states: one table per bogie, headed by it; one JSON document with both."""
     from types import SimpleNamespace

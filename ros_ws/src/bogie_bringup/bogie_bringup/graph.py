@@ -39,11 +39,11 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
 
-from bogie_common.node_main import localhost_discovery_by_default
+from bogie_common.node_main import EXECUTORS, GRAPH_EXECUTOR, localhost_discovery_by_default, make_executor  # noqa: F401
 from bogie_common.parameters import check_parameter_file, check_values, load_parameter_file, node_names
 
-from .graph_counters import (FORCE_TOPIC, MAX_BLOCKS_IN_FLIGHT, RECORDER_GRACE_S, RECORDER_QUIET_S,  # noqa: F401
-                             SOURCES, STRESS_TOPIC, blocks_in_flight, drained, node_counters, recorded_blocks)
+from .graph_counters import (MAX_BLOCKS_IN_FLIGHT, RECORDER_GRACE_S, RECORDER_QUIET_S,  # noqa: F401
+                             SOURCES, blocks_in_flight, chain_node, drained, node_counters, recorded_blocks)
 
 # Node name in the parameter file -> "module:Class".
 NODE_CLASSES = {
@@ -58,13 +58,27 @@ NODE_CLASSES = {
 CHAIN_NODES = ("stress_node", "fatigue_node")
 
 
-# "single" (default): one thread runs every callback. "multi": rclpy's MultiThreadedExecutor,
-# callbacks on a thread pool. Under the GIL the multi-threaded executor's scheduling thread
-# and its workers contend: bench/bench_graph.py measured (1,000 hotspots, 1 kHz forces in
-# blocks of 100) p50 latency 1.4 s and p99 2.8 s against 8.7 / 15.7 ms single-threaded, and
-# 0.9x against 15.4x real time as fast as possible. It is kept
-# for callbacks that block (and for comparison), not as the default.
-EXECUTORS = ("multi", "single")
+# Executors (bogie_common.node_main.EXECUTORS). "events" (GRAPH_EXECUTOR, the default): rclpy's
+# EventsExecutor, one thread, the wait and the dispatch in C++; bench/bench_graph.py measured
+# less CPU per block than "single" (rclpy's SingleThreadedExecutor, whose wait set is rebuilt
+# in Python on every spin). "multi": rclpy's MultiThreadedExecutor, callbacks on a thread pool;
+# under the GIL its scheduling thread and its workers contend: bench/bench_graph.py measured
+# (1,000 hotspots, 1 kHz forces in blocks of 100) p50 latency 1.4 s and p99 2.8 s against
+# 8.7 / 15.7 ms single-threaded, and 0.9x against 15.4x real time as fast as possible. It is
+# kept for callbacks that block (and for comparison), not as the default.
+#: Nodes with callbacks that take the message info (the recorder: each message's DDS reception
+#: time is its log time), which rclpy's EventsExecutor (rclpy 7.1.6) cannot call ("SystemError:
+#: null argument to internal routine" at the first message): a graph or node process with one
+#: of them is spun by the SingleThreadedExecutor instead (``executor_for``).
+NEEDS_WAIT_SET_EXECUTOR = ("recorder_node",)
+
+
+def executor_for(kind: str, names) -> str:
+    """The executor a graph (or a node process) of the nodes ``names`` asked for ``kind`` is
+    spun by: "single" instead of "events" when a node of NEEDS_WAIT_SET_EXECUTOR is there."""
+    if kind == "events" and any(name in NEEDS_WAIT_SET_EXECUTOR for name in names):
+        return "single"
+    return kind
 
 
 class GraphConfigError(ValueError):
@@ -186,13 +200,12 @@ class Graph(FiniteRun):
     domain_id: int | None = None
     overrides: dict[str, dict] | None = None
     extra_nodes: tuple[str, ...] = ()
-    executor: str = "single"
+    executor: str = GRAPH_EXECUTOR
     bogies: tuple[str, ...] = ()   # several bogies' chains, one namespace each (module doc); () = one chain
 
     def __post_init__(self) -> None:
         import rclpy
         from rclpy.context import Context
-        from rclpy.executors import MultiThreadedExecutor, SingleThreadedExecutor
         from rclpy.parameter import Parameter
 
         self.config_path = Path(self.config_path)
@@ -206,13 +219,12 @@ class Graph(FiniteRun):
                    **init_kwargs)
         if self.executor not in EXECUTORS:
             raise GraphConfigError(f"executor: {self.executor!r} is not one of {EXECUTORS}")
-        self.executor = (MultiThreadedExecutor if self.executor == "multi" else SingleThreadedExecutor)(
-            context=self.context)
+        self.executor = make_executor(executor_for(self.executor, names), self.context)
         self.nodes = {}
         try:
             for name in names:
                 for bogie in (self.bogies if self.bogies and name in CHAIN_NODES else ("",)):
-                    key = f"{bogie}/{name}" if bogie else name
+                    key = chain_node(bogie, name)
                     extra = [Parameter(k, value=v) for k, v in (per_node or {}).get(key, {}).items()]
                     namespace = {"namespace": "/" + bogie} if bogie else {}
                     node = node_class(name)(context=self.context, parameter_overrides=extra, **namespace)

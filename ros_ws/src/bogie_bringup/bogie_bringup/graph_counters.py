@@ -18,8 +18,9 @@ from __future__ import annotations
 from bogie_common import topics
 
 SOURCES = ("dynamics_node", "replay_node")
-FORCE_TOPIC = topics.absolute(topics.FORCES)   # the graph runs in the root namespace
-STRESS_TOPIC = topics.absolute(topics.STRESS)
+#: The damage path's block topics, relative: each chain's resolve in its namespace
+#: (``/bogie/forces``, ``/leading/bogie/forces``, ...).
+BLOCK_TOPICS = (topics.FORCES, topics.STRESS)
 #: Flow control of an as-fast-as-possible run: the source waits while a hop of the damage
 #: path has this many blocks under way, so nothing queues up without bound and no queue
 #: overflows.
@@ -33,9 +34,36 @@ RECORDER_QUIET_S = 0.3
 COUNTERS_TOPIC = "/bogie/_graph_counters"   # hidden (a "_" name): not recorded, not listed by default
 
 
+def matched_key(topic: str) -> str:
+    """The counter of the subscriptions matched by a node's publisher of the block topic
+    ``topic`` (relative, BLOCK_TOPICS), whatever the node's namespace."""
+    return f"matched:{topic}"
+
+
+def matched_counters(node) -> dict[str, int]:
+    """``{matched_key(topic): subscriptions matched}`` of ``node``'s publishers of a block topic
+    in its own namespace (a stress node in ``/leading``: ``/leading/bogie/stress``)."""
+    own = {topics.absolute(topic, node.get_namespace()): topic for topic in BLOCK_TOPICS}
+    return {matched_key(own[pub.topic_name]): pub.get_subscription_count() for pub in node.publishers
+            if pub.topic_name in own}
+
+
+def chain_node(bogie: str, name: str) -> str:
+    """The key of node ``name`` of ``bogie``'s chain in a graph: ``<bogie>/<name>``, or ``name``
+    for the one chain in the root namespace (``bogie`` "")."""
+    return f"{bogie}/{name}" if bogie else name
+
+
+def chains_of(names) -> tuple[str, ...]:
+    """The chains' namespaces of a graph's node names (``<bogie>/<name>``), ``("",)`` for one chain
+    in the root namespace."""
+    return tuple(dict.fromkeys(name.rpartition("/")[0] for name in names if "/" in name)) or ("",)
+
+
 def node_counters(name: str, node, bogies: tuple[str, ...] = ("",)) -> dict[str, int]:
     """The counters of node ``name`` (``<bogie>/<name>`` in a chain) that ``blocks_in_flight``
-    reads (integers); the recorder's count the blocks of every bogie's namespace (``""``: root)."""
+    reads (integers); the recorder's count the blocks of every bogie's namespace (``""``: root),
+    and it ``takes_forces`` (``takes_stress``) when it records them in every one."""
     kind = name.rsplit("/", 1)[-1]
     if kind in SOURCES:
         return {"published": node.blocks_published, "finished": int(bool(getattr(node, "finished", False)))}
@@ -47,8 +75,8 @@ def node_counters(name: str, node, bogies: tuple[str, ...] = ("",)) -> dict[str,
         return {"recorded": sum(node.messages_recorded(topics.absolute(topic, "/" + bogie))
                                 for bogie in bogies for topic in (topics.FORCES, topics.STRESS)),
                 "healthy": int(bool(node.healthy)),
-                **{key: 1 for key, topic in (("takes_forces", FORCE_TOPIC), ("takes_stress", STRESS_TOPIC))
-                   if node.selection.takes(topic)}}
+                **{key: 1 for key, topic in (("takes_forces", topics.FORCES), ("takes_stress", topics.STRESS))
+                   if all(node.selection.takes(topics.absolute(topic, "/" + bogie)) for bogie in bogies)}}
     return {}
 
 

@@ -1,7 +1,10 @@
 """One node of the graph in its own process, for ``bogie run --processes`` (``process_graph``).
 
-    python -m bogie_bringup.node_process <node name> [--graph NAME,NAME,...] --ros-args --params-file FILE [-p ...]
+    python -m bogie_bringup.node_process <node name> [--graph NAME,NAME,...] [--executor KIND] \
+        --ros-args --params-file FILE [-p ...]
 
+A chain's node of a graph of several bogies is named ``<bogie>/<node name>`` (its counters go
+out under that name; the runner puts it in the bogie's namespace with ``-r __ns:=/<bogie>``).
 The node is built and spun as its console entry point does (``bogie_common.node_main.run_node``:
 same parameters, same exit status on a bad one, ``destroy_node`` on the way out), with a
 companion (``GraphCompanion``) that
@@ -29,13 +32,13 @@ import os
 import signal
 import sys
 
-from bogie_common.node_main import run_node
+from bogie_common.node_main import GRAPH_EXECUTOR, run_node
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from .graph import node_class
-from .graph_counters import (COUNTERS_TOPIC, FORCE_TOPIC, MAX_BLOCKS_IN_FLIGHT, SOURCES, STRESS_TOPIC,
-                             blocks_in_flight, node_counters)
+from .graph_counters import (COUNTERS_TOPIC, MAX_BLOCKS_IN_FLIGHT, SOURCES, blocks_in_flight, chains_of,
+                             matched_counters, node_counters)
 
 COUNTERS_PUB_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=1,
                               durability=DurabilityPolicy.TRANSIENT_LOCAL)
@@ -83,13 +86,12 @@ class GraphCompanion:
         counters = dict(self.board.counters)
         if any(name not in counters for name in self.graph if name != self.name):
             return False
-        counters[self.name] = node_counters(self.name, self.node)   # its own, up to date
+        counters[self.name] = node_counters(self.name, self.node, chains_of(self.graph))   # its own, up to date
         return blocks_in_flight(counters) < MAX_BLOCKS_IN_FLIGHT
 
     def tick(self) -> None:
-        counters = node_counters(self.name, self.node)
-        counters.update({f"matched:{pub.topic_name}": pub.get_subscription_count() for pub in self.node.publishers
-                         if pub.topic_name in (FORCE_TOPIC, STRESS_TOPIC)})
+        counters = node_counters(self.name, self.node, chains_of(self.graph))
+        counters.update(matched_counters(self.node))
         if counters != self._last:
             extra = {"url": self.node.url} if hasattr(self.node, "url") else None
             self._pub.publish(counters_message(self.name, counters, extra))
@@ -119,11 +121,14 @@ def main(argv=None) -> int:
         print("usage: python -m bogie_bringup.node_process <node name> --ros-args ...", file=sys.stderr)
         return 2
     name = argv.pop(0)
-    graph = ()
-    if argv and argv[0] == "--graph":
-        graph = tuple(argv[1].split(","))
+    options = {"--graph": "", "--executor": GRAPH_EXECUTOR}
+    while argv and argv[0] in options:
+        options[argv[0]] = argv[1]
         del argv[:2]
-    return run_node(node_class(name), name, argv, companion=lambda node: GraphCompanion(name, node, graph))
+    graph = tuple(filter(None, options["--graph"].split(",")))
+    node = name.rpartition("/")[2]   # <bogie>/<node name>: a chain's node (the namespace is a --ros-args remap)
+    return run_node(node_class(node), node, argv, companion=lambda made: GraphCompanion(name, made, graph),
+                    executor=options["--executor"])
 
 
 if __name__ == "__main__":

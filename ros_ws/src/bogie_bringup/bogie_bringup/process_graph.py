@@ -30,10 +30,11 @@ from typing import Callable
 
 import yaml
 
-from bogie_common.node_main import localhost_discovery_by_default
+from bogie_common import topics
+from bogie_common.node_main import GRAPH_EXECUTOR, localhost_discovery_by_default
 
-from .graph import FiniteRun, GraphConfigError, node_names_in
-from .graph_counters import SOURCES, STRESS_TOPIC
+from .graph import CHAIN_NODES, FiniteRun, GraphConfigError, chain_overrides, executor_for, node_names_in
+from .graph_counters import SOURCES, chain_node, matched_key
 
 START_TIMEOUT_S = 300.0    # for every node process to report (imports, numba compiling on a cold start, DDS)
 STOP_TIMEOUT_S = 20.0      # for a process to end after SIGINT (checkpoint, bag summary)
@@ -50,24 +51,38 @@ class ProcessGraph(FiniteRun):
     (``FiniteRun``), on the counters the node processes publish."""
 
     def __init__(self, config_path, domain_id: int | None = None, overrides: dict | None = None,
-                 extra_nodes: tuple[str, ...] = (), log_dir: Path | None = None):
+                 extra_nodes: tuple[str, ...] = (), log_dir: Path | None = None, executor: str = GRAPH_EXECUTOR,
+                 bogies: tuple[str, ...] = ()):
         import rclpy
         from rclpy.context import Context
-        from rclpy.executors import SingleThreadedExecutor
+
+        from bogie_common.node_main import make_executor
 
         from .node_process import CountersBoard
 
         self.config_path = Path(config_path)
-        self.names = node_names_in(self.config_path, extra_nodes, overrides)
-        self.source_name = next(name for name in self.names if name in SOURCES)
-        self.overrides = overrides or {}
+        names = node_names_in(self.config_path, extra_nodes, overrides)
+        self.source_name = next(name for name in names if name in SOURCES)
+        #: Several bogies (``Graph``'s ``bogies``): a stress and a fatigue process per bogie in its
+        #: namespace, keyed ``<bogie>/<node name>`` as in one process; the chains' namespaces.
+        self.bogies = tuple(bogies)
+        self.chains = self.bogies or ("",)
+        self.overrides = chain_overrides(self.config_path, self.bogies, overrides) if self.bogies else (overrides or {})
+        self.names = [chain_node(bogie, name) for name in names
+                      for bogie in (self.bogies if self.bogies and name in CHAIN_NODES else ("",))]
+        self.node_executor = executor   # of every node process (bogie_common.node_main.EXECUTORS)
         self.log_dir = Path(log_dir) if log_dir is not None else Path(tempfile.mkdtemp(prefix="bogie_processes_"))
         self.log_dir.mkdir(parents=True, exist_ok=True)
         localhost_discovery_by_default()      # before the environment is copied: the nodes run with it
         self.env = dict(os.environ, **({"ROS_DOMAIN_ID": str(domain_id)} if domain_id is not None else {}))
+        # One BLAS thread per node process unless the environment says otherwise: the kernels
+        # share their channels over their own threads (``threads``), and an idle OpenBLAS
+        # worker spins on a core for a while after every matrix product (the thesis measure's
+        # superposition), taking it from the other node processes.
+        self.env.setdefault("OPENBLAS_NUM_THREADS", "1")
         self.context = Context()
         rclpy.init(context=self.context, **({"domain_id": domain_id} if domain_id is not None else {}))
-        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor = make_executor(executor_for(executor, ()), self.context)
         self._node = rclpy.create_node("bogie_process_graph", context=self.context)
         self.executor.add_node(self._node)
         self.board = CountersBoard(self._node)
@@ -76,12 +91,15 @@ class ProcessGraph(FiniteRun):
 
     # ----------------------------------------------------------------------- processes
     def _start(self, name: str, extra: dict | None = None) -> None:
+        """Start the process of node ``name`` (``<bogie>/<node name>``: in the bogie's namespace)."""
         params = {**self.overrides.get(name, {}), **(extra or {})}
+        bogie, _, node = name.rpartition("/")
         command = [sys.executable, "-m", "bogie_bringup.node_process", name, "--graph", ",".join(self.names),
-                   "--ros-args", "--params-file", str(self.config_path)]
+                   "--executor", executor_for(self.node_executor, (node,)),
+                   "--ros-args", "--params-file", str(self.config_path)] + (["-r", f"__ns:=/{bogie}"] if bogie else [])
         for key, value in params.items():
             command += ros_argument(key, value)
-        self._logs[name] = self.log_dir / f"{name}.log"
+        self._logs[name] = self.log_dir / f"{name.replace('/', '.')}.log"
         self.processes[name] = subprocess.Popen(command, env=self.env, stdout=self._logs[name].open("w"),
                                                 stderr=subprocess.STDOUT, start_new_session=True)
 
@@ -118,11 +136,15 @@ class ProcessGraph(FiniteRun):
         self._spin_until(lambda: all(name in counters for name in downstream), START_TIMEOUT_S,
                          f"the node processes {downstream}")
         recorder = counters.get("recorder_node", {})
-        stress_readers = ("fatigue_node" in self.names) + ("takes_stress" in recorder)
-        if "stress_node" in counters:
-            self._spin_until(lambda: counters["stress_node"].get(f"matched:{STRESS_TOPIC}", 0) >= stress_readers,
-                             START_TIMEOUT_S, f"the subscribers of {STRESS_TOPIC}")
-        force_readers = ("stress_node" in self.names) + ("takes_forces" in recorder) + int(runner_subscribes_forces)
+        for bogie in self.chains:   # each chain's stress topic: its fatigue node and the recorder
+            stress = chain_node(bogie, "stress_node")
+            readers = (chain_node(bogie, "fatigue_node") in self.names) + ("takes_stress" in recorder)
+            if stress in counters:
+                self._spin_until(lambda: counters[stress].get(matched_key(topics.STRESS), 0) >= readers,  # noqa: B023
+                                 START_TIMEOUT_S, f"the subscribers of {topics.absolute(topics.STRESS, '/' + bogie)}")
+        # Each force topic (one per chain): its stress node, the recorder, the runner's monitor.
+        force_readers = (chain_node(self.chains[0], "stress_node") in self.names) + ("takes_forces" in recorder) \
+            + int(runner_subscribes_forces)
         self._start(self.source_name, {"wait_for_subscribers": force_readers})
         return self
 

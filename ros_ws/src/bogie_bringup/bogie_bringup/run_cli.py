@@ -9,8 +9,8 @@ not scale (the GIL) and the dashboard waits on the graph; on one core, one proce
 the serialisation between the nodes.
 
 ``--bogies leading,trailing``: both bogies of the half vehicle from one simulation, a chain
-each in its namespace (graph.py), recorded in one bag, a checkpoint and a table per bogie (JSON:
-``bogies``); in one process (a ProcessGraph of several chains is not made yet).
+each in its namespace (graph.py; across processes a stress and a fatigue process per bogie),
+recorded in one bag, a checkpoint and a table per bogie (JSON: ``bogies``).
 """
 from __future__ import annotations
 
@@ -20,7 +20,7 @@ from pathlib import Path
 
 from .builtin_frame import BUILTIN, builtin_hotspot_table
 from .damage_table import print_bogie_states, print_state
-from .graph import EXECUTORS, Graph, GraphConfigError, node_names_in
+from .graph import EXECUTORS, GRAPH_EXECUTOR, Graph, GraphConfigError, node_names_in
 from .methods import add_argument as add_method_argument
 from .methods import with_method
 from .params_file import node_parameters
@@ -31,12 +31,12 @@ from .progress import Progress
 PROCESSES_FROM_CORES = 2
 
 
-def processes_by_default(executor: str = "single", cores: int | None = None) -> bool:
+def processes_by_default(executor: str = GRAPH_EXECUTOR, cores: int | None = None) -> bool:
     """Whether ``bogie run`` without ``--processes`` / ``--one-process`` runs one process per
     node: with PROCESSES_FROM_CORES usable cores or more (this process's CPU affinity), and
     not with ``--executor multi`` (an executor of the one-process graph)."""
     cores = len(os.sched_getaffinity(0)) if cores is None else cores
-    return executor == "single" and cores >= PROCESSES_FROM_CORES
+    return executor != "multi" and cores >= PROCESSES_FROM_CORES
 
 
 def default_config() -> Path:
@@ -77,7 +77,7 @@ def run_graph(config: Path, **options):
 
 def run_graph_states(config: Path, *, dashboard: bool = False, timeout_s: float | None = None,
                      overrides: dict | None = None, domain_id: int | None = None, quiet: bool = False,
-                     executor: str = "single", method: str | None = None, processes: bool = False,
+                     executor: str = GRAPH_EXECUTOR, method: str | None = None, processes: bool = False,
                      bogies: tuple[str, ...] = ()) -> dict:
     """Run one configuration (with the ``method`` preset laid over it, if given; in one process, or
     one process per node), with a chain per bogie of ``bogies`` (none: one chain in the root
@@ -87,22 +87,19 @@ def run_graph_states(config: Path, *, dashboard: bool = False, timeout_s: float 
     from .monitor import GraphMonitor
     from .process_graph import ProcessGraph
 
-    if bogies and processes:
-        raise GraphConfigError("--bogies runs in one process (--one-process): one process per node of several "
-                               "chains is not made yet")
-
     if "fatigue_node" not in node_names_in(config):
         raise GraphConfigError(f"{config}: no fatigue_node section: bogie run ends with the fatigue node's "
                                "damage table (run the nodes alone to record without one)")
     overrides = with_table_digest(config, resolve_builtin_table(config, with_method(method, overrides)))
     extra = ("dashboard_node",) if dashboard else ()
     if processes:
-        graph = ProcessGraph(config, domain_id=domain_id, overrides=overrides, extra_nodes=extra)
+        graph = ProcessGraph(config, domain_id=domain_id, overrides=overrides, extra_nodes=extra, executor=executor,
+                             bogies=tuple(bogies))
     else:
         graph = Graph(config, domain_id=domain_id, overrides=overrides, extra_nodes=extra, executor=executor,
                       bogies=tuple(bogies))
     with graph:
-        chains = graph.chains if not processes else ("",)
+        chains = graph.chains
         monitors = {bogie: GraphMonitor(context=graph.context, **({"namespace": "/" + bogie} if bogie else {}))
                     for bogie in chains}
         for monitor in monitors.values():
@@ -139,9 +136,8 @@ def parse_bogies(text: str | None) -> tuple[str, ...]:
 def cmd_run(args) -> int:
     config = Path(args.config) if args.config else default_config()
     bogies = parse_bogies(args.bogies)
-    default = processes_by_default(args.executor) and not bogies   # several bogies: one process
-    processes = default if args.processes is None else args.processes
-    if processes and args.executor != "single":
+    processes = processes_by_default(args.executor) if args.processes is None else args.processes
+    if processes and args.executor == "multi":
         raise ValueError(f"--executor {args.executor} is an executor of the one-process graph: add --one-process")
     states = run_graph_states(config, dashboard=args.dashboard, timeout_s=args.timeout, quiet=args.json,
                               executor=args.executor, method=args.method, processes=processes, bogies=bogies)
@@ -163,12 +159,12 @@ def register(subparsers) -> None:
     parser.add_argument("--dashboard", action="store_true", help="also start the dashboard and print its URL")
     parser.add_argument("--bogies", metavar="LIST",
                         help="several bogies from one simulation, a stress -> fatigue chain each in its namespace "
-                             "(leading,trailing: the half vehicle), one bag, a checkpoint and a table per bogie; "
-                             "one process")
-    parser.add_argument("--executor", choices=EXECUTORS, default="single",
-                        help="of the one-process graph: single (default): one thread; multi: rclpy's "
-                             "MultiThreadedExecutor, measured far slower under the GIL (bench/bench_graph.py); "
-                             "multi means one process")
+                             "(leading,trailing: the half vehicle), one bag, a checkpoint and a table per bogie")
+    parser.add_argument("--executor", choices=EXECUTORS, default=GRAPH_EXECUTOR,
+                        help="of the graph and of every node process: events (default): rclpy's EventsExecutor "
+                             "(waits and dispatches in C++, one thread; less CPU per block, bench/bench_graph.py); "
+                             "single: rclpy's SingleThreadedExecutor; multi: rclpy's MultiThreadedExecutor, "
+                             "measured far slower under the GIL, one process only")
     add_method_argument(parser)
     mode = parser.add_mutually_exclusive_group()
     mode.add_argument("--processes", action="store_true", default=None,

@@ -1,8 +1,8 @@
 """The console entry point of every bogie node (``ros2 run <package> <node>``).
 
-``run_node(NodeClass, "name")`` builds the node and spins it with a single-threaded
-executor until SIGINT / SIGTERM (rclpy's own handlers shut the context down between
-callbacks, so a callback is never cut in half) or, for a finite source (a node whose
+``run_node(NodeClass, "name")`` builds the node and spins it with a single-threaded executor
+(rclpy's SingleThreadedExecutor, or its EventsExecutor: ``make_executor``) until SIGINT /
+SIGTERM (rclpy's own handlers shut the context down) or, for a finite source (a node whose
 ``finished`` attribute becomes true), until it has finished and its reliable subscribers
 have acknowledged the last messages. The node's ``destroy_node`` does its own shutdown
 work (a checkpoint, a bag's summary) and always runs. The ``--params-file`` files and
@@ -25,7 +25,7 @@ import sys
 
 import rclpy
 from rclpy.duration import Duration
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor, SingleThreadedExecutor
 from rclpy.impl.implementation_singleton import rclpy_implementation
 
 from .parameters import ParameterFileError, check_ros_arguments
@@ -33,6 +33,36 @@ from .parameters import ParameterFileError, check_ros_arguments
 RCLError = rclpy_implementation.RCLError
 
 FLUSH_TIMEOUT_S = 5.0   # how long a finished source waits for its last messages to be acknowledged
+
+
+#: The executors a node or a graph can be spun by (``make_executor``).
+EXECUTORS = ("events", "multi", "single")
+#: The executor of the graph runner's nodes (``bogie run``, in one process and across
+#: processes); a node's own console entry point keeps rclpy's SingleThreadedExecutor.
+GRAPH_EXECUTOR = "events"
+
+
+def make_executor(kind: str, context=None):
+    """A new executor of ``kind`` for ``context`` (None: rclpy's default context).
+
+    "single": rclpy's SingleThreadedExecutor, whose wait set is rebuilt in Python on every
+    spin; "events": rclpy's EventsExecutor (``rclpy.experimental``: the wait and the dispatch
+    in C++, one thread, callbacks in the order their events arrived), which bench/bench_graph.py
+    measured to take less CPU per block; "multi": rclpy's MultiThreadedExecutor (a thread pool;
+    under the GIL its threads contend: for callbacks that block, not for speed).
+    """
+    if kind == "events":
+        # What rclpy.experimental.EventsExecutor() makes, without its faulthandler.enable(), which
+        # needs sys.stderr to be a file (not under pytest's capture: io.UnsupportedOperation).
+        context = context if context is not None else rclpy.get_default_context()
+        executor = rclpy_implementation.EventsExecutor(context)
+        context.on_shutdown(executor.wake)
+        return executor
+    if kind == "multi":
+        return MultiThreadedExecutor(context=context)
+    if kind == "single":
+        return SingleThreadedExecutor(context=context)
+    raise ValueError(f"executor: {kind!r} is not one of {EXECUTORS}")
 
 
 def localhost_discovery_by_default() -> str:
@@ -46,8 +76,9 @@ def localhost_discovery_by_default() -> str:
     return os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
 
 
-def run_node(node_class, name: str, args=None, companion=None) -> int:
-    """Build ``node_class()``, spin it as described above; returns the exit status."""
+def run_node(node_class, name: str, args=None, companion=None, executor: str = "single") -> int:
+    """Build ``node_class()``, spin it as described above with an ``executor`` of EXECUTORS;
+    returns the exit status."""
     try:
         check_ros_arguments(sys.argv if args is None else args, name, getattr(node_class, "PARAMETERS", ()))
     except ParameterFileError as error:
@@ -58,7 +89,7 @@ def run_node(node_class, name: str, args=None, companion=None) -> int:
     node = None
     try:
         node = node_class()
-        executor = SingleThreadedExecutor()
+        executor = make_executor(executor)
         executor.add_node(node)
         helper = companion(node) if companion is not None else None
         while rclpy.ok() and (not getattr(node, "finished", False) or (helper is not None and helper.stay)):
