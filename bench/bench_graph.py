@@ -60,6 +60,7 @@ jobs): figures are noisy; the load average is printed.
     python bench/bench_graph.py --quick    # 10 s live, 20 s of forces AFAP
     python bench/bench_graph.py --quick --sample-rate-hz 1000   # the former workload: 1 kHz, 100 per block
     python bench/bench_graph.py --quick --block-size 250 --skip-processes   # longer blocks
+    python bench/bench_graph.py --work-only    # only "Work per block" (each node's callback, no DDS)
 """
 from __future__ import annotations
 
@@ -472,9 +473,11 @@ def stage_costs(params: Path, log: Path, n_blocks: int = 30) -> list[tuple[str, 
         t3 = time.perf_counter()
         for wire in serialized:
             deserialize_message(wire, StressBlock)
+        deserialize_s = time.perf_counter() - t3
+        before_s, float32_s = legacy_and_float32_wire_costs(out[1:])
         t3a = time.perf_counter()
-        for block in out[1:]:   # what the 2,000 identity strings of a block cost on the wire
-            block.points, block.labels = [], []
+        for block in out[1:]:   # what the hotspots' joined names cost on the wire
+            block.points_joined = block.labels_joined = ""
         bare = [serialize_message(m) for m in out[1:]]
         t3b = time.perf_counter()
         for wire in bare:
@@ -489,9 +492,15 @@ def stage_costs(params: Path, log: Path, n_blocks: int = 30) -> list[tuple[str, 
         costs = [("stress_node: superpose + StressBlock", (t1 - t0) / n_blocks),
                  ("fatigue_node: rainflow + Miner (accept)", (t2 - t1 - state_s) / n_blocks),
                  (f"StressBlock serialize ({len(serialized[0]) / 1e6:.2f} MB)", (t3 - t2) / n_blocks),
-                 ("StressBlock deserialize", (t3a - t3) / n_blocks),
-                 ("  the same without points and labels: serialize", (t3b - t3a) / n_blocks),
+                 ("StressBlock deserialize", deserialize_s / n_blocks),
+                 ("  the same without the joined names: serialize", (t3b - t3a) / n_blocks),
                  ("  ... and deserialize", (t3c - t3b) / n_blocks),
+                 ("  before issue 17 (2,000 string[] names): serialize", before_s[0]),
+                 ("  ... and deserialize", before_s[1]),
+                 (f"  float32 data (not adopted): convert + serialize ({float32_s[3] / 1e6:.2f} MB)", float32_s[0]),
+                 ("  ... and deserialize", float32_s[1]),
+                 ("  rainflow + Miner push, fresh counter: float64", float32_s[2][0]),
+                 ("  ... the same samples as float32", float32_s[2][1]),
                  ("fatigue_node: FatigueState message (after each block)", state_s / n_blocks),
                  (f"FatigueState serialize ({len(wire) / 1e3:.0f} kB)", (t5 - t3c) / n_blocks),
                  ("FatigueState deserialize (observer)", (t6 - t5) / n_blocks)]
@@ -500,6 +509,60 @@ def stage_costs(params: Path, log: Path, n_blocks: int = 30) -> list[tuple[str, 
     finally:
         rclpy.try_shutdown(context=context)
     return costs
+
+
+def legacy_and_float32_wire_costs(blocks) -> tuple[tuple[float, float], tuple]:
+    """Per-block costs [s] of two layouts StressBlock does not have, measured beside its own.
+
+    Before issue 17 (``string[] points``, ``string[] labels``): a ForceBlock with the same
+    2,000 names in its ``string[] channel_names`` and the same float64 data has that wire
+    layout (names, then the samples). Float32 stress (issue 17 item 5, not adopted): a
+    ContactForceBlock (``float32[]``) with the block's names in ``channel_names`` and the
+    samples converted to float32 (the conversion is timed with the serialisation), and the
+    rainflow + Miner push of a fresh counter on the float64 samples and on the same samples
+    as float32 (per block)."""
+    from bogie_common.hotspot_names import hotspot_names
+    from bogie_common.message_arrays import set_array
+    from bogie_fatigue.model_config import build_model
+    from bogie_fatigue.rainflow import StreamingRainflow
+    from bogie_msgs.msg import ContactForceBlock, ForceBlock
+    from rclpy.serialization import deserialize_message, serialize_message
+
+    names = [n for msg in blocks[:1] for n in sum(hotspot_names(msg), [])]
+    legacy = []
+    for msg in blocks:
+        old = ForceBlock(channel_names=names, n_samples=msg.n_samples)
+        set_array(old, "data_n", msg.data_pa, "d")
+        legacy.append(old)
+    t0 = time.perf_counter()
+    wires = [serialize_message(m) for m in legacy]
+    t1 = time.perf_counter()
+    for wire in wires:
+        deserialize_message(wire, ForceBlock)
+    t2 = time.perf_counter()
+    before = ((t1 - t0) / len(blocks), (t2 - t1) / len(blocks))
+    t2 = time.perf_counter()
+    wires = []
+    for msg in blocks:
+        narrow = ContactForceBlock(channel_names=[msg.points_joined, msg.labels_joined], n_samples=msg.n_samples)
+        set_array(narrow, "data_n", np.frombuffer(msg.data_pa, dtype=np.float64).astype(np.float32), "f")
+        wires.append(serialize_message(narrow))
+    t3 = time.perf_counter()
+    for wire in wires:
+        deserialize_message(wire, ContactForceBlock)
+    t4 = time.perf_counter()
+    data = [np.frombuffer(m.data_pa, dtype=np.float64).reshape(m.n_samples, -1) for m in blocks]
+    push_s = {}
+    for dtype in (np.float32, np.float64):
+        stream = StreamingRainflow(data[0].shape[1], model=build_model({}))
+        typed = [d.astype(dtype) for d in data]
+        t = time.perf_counter()
+        for d in typed:
+            stream.push(d)
+            stream.damage_with_residue
+        push_s[dtype] = time.perf_counter() - t
+    return before, ((t3 - t2) / len(blocks), (t4 - t3) / len(blocks),
+                    (push_s[np.float64] / len(blocks), push_s[np.float32] / len(blocks)), len(wires[0]))
 
 
 # ------------------------------------------------------------------------------- report
@@ -571,6 +634,13 @@ def failed_row(label: str, reason: str) -> str:
     return f"{label:<44} NO: {reason}"
 
 
+def print_costs(costs: list[tuple[str, float]]) -> None:
+    print(f"Work per block of {BLOCK_SIZE} samples x {HOTSPOTS:,} hotspots, called directly (no DDS) [ms]; load "
+          f"average {os.getloadavg()[0]:.2f}")
+    for label, cost in costs:
+        print(f"  {label:<44} {ms(cost)}")
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--quick", action="store_true", help="10 s live runs, 20 s of forces as fast as possible")
@@ -590,6 +660,8 @@ def main(argv=None) -> int:
     parser.add_argument("--block-size", type=int, default=BLOCK_SIZE,
                         help=f"samples per force block (default {BLOCK_SIZE}: {BLOCK_SIZE / SIMULATED_RATE_HZ * 1e3:g} "
                              "ms at 10 kHz)")
+    parser.add_argument("--work-only", action="store_true",
+                        help="only the work per block (each node's callback called directly, no DDS), then stop")
     parser.add_argument("--sample-rate-hz", type=float, default=SIMULATED_RATE_HZ,
                         help="rate of the replayed forces (default 10000; 1000: the former benchmark's, decimated)")
     args = parser.parse_args(argv)
@@ -610,6 +682,9 @@ def main(argv=None) -> int:
 
     print("stage costs ...", flush=True)
     costs = stage_costs(live_params, live_log, n_blocks=min(30, n_blocks_of(live_s) - 1))
+    if args.work_only:
+        print_costs(costs)
+        return 0
     executors = tuple(dict.fromkeys(args.executors.split(","))) + (("multi",) if args.multi else ())
     first = executors[0]
     live_runs = [(f"one process, {executor}",
@@ -666,9 +741,7 @@ def main(argv=None) -> int:
     print(f"fatigue_node publish_rate_hz = {args.state_rate_hz:g}; no recorder; first {WARMUP_S:g} s of each live "
           f"run not counted; live runs {live_s:g} s of forces paced at 1x")
     print()
-    print(f"Work per block of {BLOCK_SIZE} samples x {HOTSPOTS:,} hotspots, called directly (no DDS) [ms]")
-    for label, cost in costs:
-        print(f"  {label:<44} {ms(cost)}")
+    print_costs(costs)
     print()
     print(f"Latency, live: force block published -> first FatigueState including it [ms]   (targets: p50 <= "
           f"{TARGET_P50_S * 1e3:g}, p99 <= {TARGET_P99_S * 1e3:g})")

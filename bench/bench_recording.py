@@ -254,11 +254,13 @@ def soak(work: Path, hours: float, split_size_bytes: int, with_stress: bool = Fa
     contact_noise = np.rint(noise[: 4000 * 64]).astype(np.float32)
     n_hot = 50
     stress = StressBlock(run_id="soak", source_name="/dynamics_node", source_run_id="soak", sample_period_s=1e-4,
-                         n_samples=1000, element_ids=list(range(1, n_hot + 1)), points=["centroid"] * n_hot,
-                         labels=[f"hotspot {i}" for i in range(n_hot)], measure="signed_von_mises")
+                         n_samples=1000, element_ids=list(range(1, n_hot + 1)),
+                         points_joined="\n".join(["centroid"] * n_hot),
+                         labels_joined="\n".join(f"hotspot {i}" for i in range(n_hot)), measure="signed_von_mises")
     stress_noise = rng.normal(0, 40e6, n_hot * 1000 * 8)
-    state = FatigueState(element_ids=list(range(1, n_hot + 1)), points=["centroid"] * n_hot,
-                         labels=[f"hotspot {i} weld toe" for i in range(n_hot)], sn_curve="Shigley estimate",
+    state = FatigueState(element_ids=list(range(1, n_hot + 1)), points_joined="\n".join(["centroid"] * n_hot),
+                         labels_joined="\n".join(f"hotspot {i} weld toe" for i in range(n_hot)),
+                         sn_curve="Shigley estimate",
                          mean_stress_model="goodman", critical_damage=1.0)
     for field in ("damage_closed", "damage_with_residue", "cycles_counted", "max_range_pa", "damage_rate_per_km",
                   "damage_rate_per_hour", "remaining_life_km", "remaining_life_hours"):

@@ -55,7 +55,7 @@ def force_msg(sequence: int, forces: np.ndarray, run_id: str = RUN, n_samples: i
 def stress_msg(sequence: int, data: np.ndarray, element_ids, points, labels) -> StressBlock:
     msg = StressBlock(run_id="forged", sequence=0, source_name=SOURCE, source_run_id=RUN,
                       source_sequence=sequence, sample_period_s=DT, n_samples=len(data),
-                      element_ids=list(element_ids), points=list(points), labels=list(labels),
+                      element_ids=list(element_ids), points_joined="\n".join(points), labels_joined="\n".join(labels),
                       measure="signed_von_mises", speed_m_s=20.0, distance_m=0.0)
     msg.data_pa = array.array("d", np.ascontiguousarray(data).ravel().tobytes())
     return msg

@@ -3,7 +3,7 @@
 <package format="3">
   <name>bogie_common</name>
   <version>0.1.0</version>
-  <description>What the bogie nodes share: the topic names and QoS profiles of docs/conventions.md, parameter specs and their declaration, one /diagnostics reporter, the sequence-integrity rules of block streams, one-copy numeric message arrays, steady-clock timers, the console entry point that runs a node, the thread pool the compiled kernels share their channels out over, and the pytest fixtures of every package.</description>
+  <description>What the bogie nodes share: the topic names and QoS profiles of docs/conventions.md, parameter specs and their declaration, one /diagnostics reporter, the sequence-integrity rules of block streams, one-copy numeric message arrays, the hotspot names of stress blocks and fatigue states (one joined string per field; older bags' string arrays read too), steady-clock timers, the console entry point that runs a node, the thread pool the compiled kernels share their channels out over, and the pytest fixtures of every package.</description>
   <maintainer email="maintainers@bogie-fatigue.invalid">bogie-fatigue maintainers</maintainer>
   <license>Apache-2.0</license>
 

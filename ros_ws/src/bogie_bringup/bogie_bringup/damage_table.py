@@ -12,16 +12,19 @@ import json
 import math
 
 import numpy as np
+from bogie_common.hotspot_names import hotspot_names
 
 FIELDS = ("element_id", "point", "label", "damage_closed", "damage_with_residue", "cycles_counted",
           "max_range_pa", "damage_rate_per_km", "damage_rate_per_hour", "remaining_life_km",
           "remaining_life_hours")
-_ARRAY_OF = {"element_id": "element_ids", "point": "points", "label": "labels"}
+_NAMES = ("point", "label")
 
 
 def rows_from_state(state) -> list[dict]:
-    """One row per hotspot of a FatigueState message (or any object with its array fields)."""
-    columns = {field: list(getattr(state, _ARRAY_OF.get(field, field))) for field in FIELDS}
+    """One row per hotspot of a FatigueState message (or any object with its fields, or a
+    recorded one of the older ``string[] points`` layout: ``hotspot_names``)."""
+    columns = dict(zip(_NAMES, hotspot_names(state)), element_id=list(state.element_ids))
+    columns.update((field, list(getattr(state, field))) for field in FIELDS if field not in columns)
     return [{field: columns[field][i] for field in FIELDS} for i in range(len(columns["element_id"]))]
 
 
@@ -53,7 +56,8 @@ def damage_history(states, hotspots: list[dict]) -> np.ndarray:
         damage = list(state.damage_with_residue)
         if len(damage) != len(state.element_ids):
             continue
-        column = {(int(e), str(p)): j for j, (e, p) in enumerate(zip(state.element_ids, state.points))}
+        points, _labels = hotspot_names(state)
+        column = {(int(e), str(p)): j for j, (e, p) in enumerate(zip(state.element_ids, points))}
         for i, row in enumerate(hotspots):
             j = column.get((int(row["element_id"]), str(row["point"])))
             if j is not None:

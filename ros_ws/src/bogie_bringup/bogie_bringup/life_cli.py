@@ -31,6 +31,7 @@ from pathlib import Path
 from types import SimpleNamespace
 
 import numpy as np
+from bogie_common.hotspot_names import hotspot_names, join_names
 from bogie_common.parameters import with_defaults
 from bogie_common.stream_integrity import LegacyRuns
 from bogie_recording import bag_files, block_array, iter_records, read_messages
@@ -177,7 +178,7 @@ def read_bag(bag: str, monitor, stage=None, strict: bool = False):
             if stage is None:
                 block = ids.block_id(getattr(msg, "source_name", ""), getattr(msg, "source_run_id", ""),
                                      msg.source_sequence)
-                batch.add(block, (msg.element_ids, msg.points, msg.labels), block_array(msg), msg)
+                batch.add(block, (msg.element_ids, *hotspot_names(msg)), block_array(msg), msg)
                 continue
             block = ids.block_id(getattr(msg, "source_name", ""), getattr(msg, "run_id", ""), msg.sequence)
             try:
@@ -235,8 +236,9 @@ def state_of(monitor, reading=None) -> SimpleNamespace:
     hs = monitor.hotspots
     arrays = {field: np.asarray(snap[field]).tolist() for field in FIELDS if field in snap}
     sn_curve, mean_stress_model = monitor.model.describe()
-    return SimpleNamespace(element_ids=list(hs.element_ids) if hs else [], points=list(hs.points) if hs else [],
-                           labels=list(hs.labels) if hs else [],
+    return SimpleNamespace(element_ids=list(hs.element_ids) if hs else [],
+                           points_joined=join_names(hs.points if hs else ()),
+                           labels_joined=join_names(hs.labels if hs else ()),
                            sn_curve=sn_curve, mean_stress_model=mean_stress_model,
                            critical_damage=monitor.critical_damage, elapsed_s=monitor.elapsed_s,
                            distance_m=monitor.distance_m, blocks_accepted=monitor.blocks_accepted,

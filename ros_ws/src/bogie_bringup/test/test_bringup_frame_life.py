@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 import yaml
 
+from bogie_common.hotspot_names import hotspot_names
 from bogie_bringup.fleet import synthetic
 from bogie_bringup.frame_life import missed_points
 from bogie_bringup.life_cli import life, write_frame
@@ -67,8 +68,8 @@ def test_all_points_equal_the_hotspot_run_at_the_hotspots(frame_run):
     table, hotspots, config, bag, state, _vtu, lines = frame_run
     assert len(state.element_ids) == table.n_points
     only = life(bag, config)
-    index = {(e, p): i for i, (e, p) in enumerate(zip(state.element_ids, state.points))}
-    at = [index[(e, p)] for e, p in zip(only.element_ids, only.points)]
+    index = {(e, p): i for i, (e, p) in enumerate(zip(state.element_ids, hotspot_names(state)[0]))}
+    at = [index[(e, p)] for e, p in zip(only.element_ids, hotspot_names(only)[0])]
     np.testing.assert_allclose(np.asarray(state.damage_with_residue)[at], only.damage_with_residue, rtol=1e-12)
     np.testing.assert_array_equal(np.asarray(state.cycles_counted)[at], only.cycles_counted)
     damage = np.asarray(state.damage_with_residue)

@@ -38,8 +38,8 @@ def _message(sequence: int, first_id: int, data: np.ndarray) -> StressBlock:
     msg.sample_period_s = DT
     msg.n_samples = N_SAMPLES
     msg.element_ids = list(range(first_id, first_id + N_HOT))
-    msg.points = ["centroid"] * N_HOT
-    msg.labels = [""] * N_HOT
+    msg.points_joined = "\n".join(["centroid"] * N_HOT)
+    msg.labels_joined = "\n".join([""] * N_HOT)
     msg.measure = "signed_von_mises"
     msg.data_pa = data.ravel().tolist()
     msg.speed_m_s = 20.0

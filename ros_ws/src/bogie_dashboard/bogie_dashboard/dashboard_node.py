@@ -30,6 +30,7 @@ import numpy as np
 from bogie_common import topics
 from bogie_common.diagnostics import OK, Diagnostics
 from bogie_common.forwarding import forwarded
+from bogie_common.hotspot_names import hotspot_names
 from bogie_common.node_main import run_node
 from bogie_common.node_parameters import declare_parameters
 from bogie_common.parameters import ParameterSpec
@@ -80,9 +81,10 @@ def block_array(values, n_samples: int, n_columns: int, what: str) -> np.ndarray
 
 def fatigue_summary(msg: FatigueState) -> FatigueSummary:
     """The plain-Python copy of a FatigueState the dashboard library works with."""
+    points, labels = hotspot_names(msg)
     return FatigueSummary(
         stamp_s=stamp_seconds(msg.header.stamp), frame_id=msg.header.frame_id,
-        element_ids=list(msg.element_ids), points=list(msg.points), labels=list(msg.labels),
+        element_ids=list(msg.element_ids), points=points, labels=labels,
         damage_closed=list(msg.damage_closed), damage_with_residue=list(msg.damage_with_residue),
         cycles_counted=list(msg.cycles_counted), max_range_pa=list(msg.max_range_pa),
         damage_rate_per_km=list(msg.damage_rate_per_km),
@@ -178,7 +180,7 @@ class DashboardNode(Node):
             data = block_array(msg.data_pa, msg.n_samples, len(msg.element_ids), "StressBlock.data_pa")
             self._state.add_stress_block(
                 stamp_seconds(msg.header.stamp), msg.sample_period_s, list(msg.element_ids),
-                list(msg.points), list(msg.labels), msg.measure, data, msg.speed_m_s, msg.distance_m, bogie=bogie)
+                *hotspot_names(msg), msg.measure, data, msg.speed_m_s, msg.distance_m, bogie=bogie)
         except (DashboardInputError, TraceInputError) as error:
             self._warn(bogie_topic(bogie, "stress"), error)
 

@@ -31,6 +31,7 @@ from pathlib import Path
 import pytest
 
 rclpy = pytest.importorskip("rclpy")
+from bogie_common.hotspot_names import hotspot_names  # noqa: E402
 from bogie_msgs.msg import FatigueState  # noqa: E402
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.node import Node  # noqa: E402
@@ -95,7 +96,7 @@ class FatigueObserver(Node):
         stamp = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
         i = msg.critical_index
         with self._lock:
-            self.by_stamp[stamp] = (f"{msg.element_ids[i]}/{msg.points[i]}", msg.damage_with_residue[i],
+            self.by_stamp[stamp] = (f"{msg.element_ids[i]}/{hotspot_names(msg)[0][i]}", msg.damage_with_residue[i],
                                     msg.critical_damage)
             while len(self.by_stamp) > 1000:
                 self.by_stamp.popitem(last=False)

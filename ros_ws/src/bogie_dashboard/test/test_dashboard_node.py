@@ -31,7 +31,7 @@ TOKEN = "node-test-token-abcdefghijk"
 
 def fatigue_message() -> FatigueState:
     msg = FatigueState(
-        element_ids=[501, 502], points=["z1", "centroid"], labels=["weld 501", "weld 502"],
+        element_ids=[501, 502], points_joined="z1\ncentroid", labels_joined="weld 501\nweld 502",
         damage_closed=[1.0e-4, 3.0e-4], damage_with_residue=[1.25e-4, 3.5e-4],
         cycles_counted=[120.0, 340.5], max_range_pa=[5.5e7, 8.25e7],
         damage_rate_per_km=[1e-6, 3e-6], damage_rate_per_hour=[1e-4, 3e-4],
@@ -115,7 +115,7 @@ def test_topics_reach_the_page_state_unchanged(ros_context, spun):
     recorder = DiagnosticStatus(level=DiagnosticStatus.WARN, name="recorder_node: recording",
                                 message="1 topic(s) not recorded",
                                 values=[KeyValue(key="file_path", value="bags/run/run_0.mcap")])
-    bad_block = StressBlock(element_ids=[501], points=["z1"], labels=["w"], n_samples=3,
+    bad_block = StressBlock(element_ids=[501], points_joined="z1", labels_joined="w", n_samples=3,
                             sample_period_s=0.01, data_pa=[1.0, 2.0])  # 2 values for 3 samples
 
     def published_and_shown():

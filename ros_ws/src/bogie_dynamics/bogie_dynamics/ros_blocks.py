@@ -3,12 +3,12 @@ bogie_msgs/ContactForceBlock (wheel-rail contact forces), and the end of a finit
 shared by the two source nodes (imports ROS message types; the library modules never do)."""
 from __future__ import annotations
 
-import array
 import math
 
 import numpy as np
 from bogie_msgs.msg import ContactForceBlock as ContactForceBlockMsg
 from bogie_msgs.msg import ForceBlock as ForceBlockMsg
+from bogie_common.message_arrays import set_array
 from bogie_common.stream_integrity import BlockId
 from builtin_interfaces.msg import Time
 
@@ -35,7 +35,7 @@ def to_msg(block: ForceBlock, block_id: BlockId, frame_id: str | None = None) ->
     """The suspension force message of ``block`` (float64, as computed) with the stream
     identity ``block_id``."""
     msg = _with_block_fields(ForceBlockMsg(), block, block_id, frame_id)
-    msg.data_n = array.array("d", np.ascontiguousarray(block.data_n, dtype=np.float64).tobytes())
+    set_array(msg, "data_n", np.asarray(block.data_n, dtype=np.float64), "d")
     return msg
 
 
@@ -43,7 +43,7 @@ def to_contact_msg(block: ForceBlock, block_id: BlockId) -> ContactForceBlockMsg
     """The contact force message of ``block``: samples in whole newtons, float32
     (``force_log.contact_samples``)."""
     msg = _with_block_fields(ContactForceBlockMsg(), block, block_id, None)
-    msg.data_n = array.array("f", contact_samples(block.data_n).tobytes())
+    set_array(msg, "data_n", contact_samples(block.data_n), "f")
     return msg
 
 

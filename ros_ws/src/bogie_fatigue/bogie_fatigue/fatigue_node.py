@@ -40,6 +40,7 @@ from pathlib import Path
 
 import numpy as np
 from bogie_common import diagnostics, topics
+from bogie_common.hotspot_names import hotspot_names, join_names
 from bogie_common.message_arrays import set_array, typed_array
 from bogie_common.node_main import run_node
 from bogie_common.node_parameters import declare_parameters
@@ -104,6 +105,7 @@ class FatigueNode(Node):
         self.checkpoint_failures = 0
         self.blocks_received = 0
         self._identity_of = self._identity = None   # _identity_fields
+        self._block_key = self._block_hotspots = None   # _hotspots_of
         self._restore(node_values["checkpoint.reset_on_start"])
         if self.checkpoint_path is not None:
             try:  # fail at start, not mid-run: the path must be writable now
@@ -188,13 +190,15 @@ class FatigueNode(Node):
             else np.asarray(msg.data_pa, dtype=np.float64)
         stamp_ns = msg.header.stamp.sec * 10 ** 9 + msg.header.stamp.nanosec
         block = self._ids.block_id(msg.source_name, msg.source_run_id, msg.source_sequence)
+        key, hotspots = self._hotspots_of(msg)
         try:
-            verdict = self.monitor.accept(block, (msg.element_ids, msg.points, msg.labels), data, msg.n_samples,
+            verdict = self.monitor.accept(block, hotspots, data, msg.n_samples,
                                           msg.sample_period_s, msg.speed_m_s, msg.distance_m, stamp_ns)
         except BlockRejected as error:
             self.get_logger().warning(f"rejected stress block: {error}", throttle_duration_sec=5.0)
             self._publish_diagnostics()
             return
+        self._block_key, self._block_hotspots = key, self.monitor.hotspots
         if verdict.missing:
             self.get_logger().warning(verdict.message, throttle_duration_sec=1.0)
         self._frame_id = msg.header.frame_id
@@ -203,6 +207,16 @@ class FatigueNode(Node):
             self.write_checkpoint()
         self._news = True
         self._publish_state_if_due()
+
+    def _hotspots_of(self, msg):
+        """(key, hotspots) of a stress block: the monitor's :class:`~.monitor.Hotspots` when the
+        block names its columns as the last accepted one did (one comparison of the joined
+        names and of the ids' bytes), else (element_ids, points, labels) for the monitor to
+        check."""
+        key = (bytes(msg.element_ids), msg.points_joined, msg.labels_joined)
+        if key == self._block_key and self._block_hotspots is not None:
+            return key, self._block_hotspots
+        return key, (msg.element_ids, *hotspot_names(msg))
 
     # ---------------------------------------------------------------- output
     def state_message(self):
@@ -213,7 +227,7 @@ class FatigueNode(Node):
         msg.header.frame_id = getattr(self, "_frame_id", "")
         msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(mon.last_stamp_ns, 10 ** 9)
         if mon.hotspots is not None:
-            element_ids, msg.points, msg.labels = self._identity_fields(mon.hotspots)
+            element_ids, msg.points_joined, msg.labels_joined = self._identity_fields(mon.hotspots)
             set_array(msg, "element_ids", element_ids, "I")
         for key in STATE_ARRAYS:
             set_array(msg, key, snap[key], "d")
@@ -231,10 +245,11 @@ class FatigueNode(Node):
         return msg
 
     def _identity_fields(self, hotspots):
-        """(element_ids array, points list, labels list) of ``hotspots``, built once per set:
-        every state message shares them (nobody changes a message once published)."""
+        """(element_ids array, joined points, joined labels) of ``hotspots``, built once per
+        set: every state message shares them (nobody changes a message once published)."""
         if self._identity_of is not hotspots:
-            self._identity = (typed_array(hotspots.element_ids, "I"), list(hotspots.points), list(hotspots.labels))
+            self._identity = (typed_array(hotspots.element_ids, "I"), join_names(hotspots.points, "hotspot points"),
+                              join_names(hotspots.labels, "hotspot labels"))
             self._identity_of = hotspots
         return self._identity
 

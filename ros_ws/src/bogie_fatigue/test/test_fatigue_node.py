@@ -51,8 +51,8 @@ def message(seq, block, element_ids=None, run_id="run-1"):
     msg.sample_period_s = DT
     msg.n_samples = block.shape[0]
     msg.element_ids = list(element_ids or range(100, 100 + N_HOT))
-    msg.points = ["centroid"] * N_HOT
-    msg.labels = [f"hotspot {i}" for i in range(N_HOT)]
+    msg.points_joined = "\n".join(["centroid"] * N_HOT)
+    msg.labels_joined = "\n".join(f"hotspot {i}" for i in range(N_HOT))
     msg.measure = "signed_von_mises"
     msg.data_pa = block.ravel().tolist()
     msg.speed_m_s = 25.0

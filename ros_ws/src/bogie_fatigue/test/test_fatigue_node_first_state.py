@@ -30,8 +30,8 @@ def _block(sequence):
     msg.sample_period_s = 1e-3
     msg.n_samples = 50
     msg.element_ids = list(range(10, 10 + N_HOT))
-    msg.points = ["centroid"] * N_HOT
-    msg.labels = [f"hotspot {i}" for i in range(N_HOT)]
+    msg.points_joined = "\n".join(["centroid"] * N_HOT)
+    msg.labels_joined = "\n".join(f"hotspot {i}" for i in range(N_HOT))
     msg.measure = "signed_von_mises"
     t = np.arange(50)[:, None] * 1e-3  # 300 MPa amplitude: above Se (199 MPa), damaging
     msg.data_pa = (300e6 * np.sin(2 * np.pi * 40 * t + np.arange(N_HOT))).ravel().tolist()

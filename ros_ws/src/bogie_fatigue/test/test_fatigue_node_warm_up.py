@@ -27,8 +27,9 @@ def signatures():
 def first_block():
     rng = np.random.default_rng(0)
     msg = StressBlock(source_name="/dynamics_node", source_run_id="run-1", run_id="s", sample_period_s=1e-4,
-                      n_samples=1000, element_ids=list(range(1, 51)), points=["centroid"] * 50,
-                      labels=[f"hotspot {i}" for i in range(50)], measure="signed_von_mises", speed_m_s=22.2)
+                      n_samples=1000, element_ids=list(range(1, 51)), points_joined="\n".join(["centroid"] * 50),
+                      labels_joined="\n".join(f"hotspot {i}" for i in range(50)), measure="signed_von_mises",
+                      speed_m_s=22.2)
     msg.data_pa = (60e6 + 80e6 * rng.standard_normal(50000)).tolist()
     return msg
 

@@ -4,10 +4,13 @@
 # header.frame_id which bogie
 std_msgs/Header header
 
-# Hotspot identity, one entry per hotspot (same order in every array below).
+# Hotspot identity, one entry per hotspot (same order in every array below): FE element
+# id, and the stress points and labels joined by newline characters in element_ids order, as
+# in StressBlock (bogie_common.hotspot_names; recordings before issue 17 have string[]
+# points and string[] labels instead).
 uint32[] element_ids
-string[] points
-string[] labels
+string points_joined
+string labels_joined
 
 # Damage from closed rainflow cycles only [-].
 float64[] damage_closed

@@ -22,11 +22,14 @@ float64 sample_period_s
 # Number of samples (rows) in this block.
 uint32 n_samples
 
-# Hotspot identity, one entry per column: FE element id and stress point
-# ("centroid", "corner:<grid id>", "z1", "z2", ...), and a human-readable label.
+# Hotspot identity, one entry per column: FE element id, and the stress point
+# ("centroid", "corner:<grid id>", "z1", "z2", ...) and a human-readable label of each
+# column, joined by newline characters in element_ids order: one string per field, not one per
+# hotspot (bogie_common.hotspot_names; recordings before issue 17 have string[] points and
+# string[] labels instead).
 uint32[] element_ids
-string[] points
-string[] labels
+string points_joined
+string labels_joined
 
 # Scalar stress measure of the columns: signed_von_mises, max_principal, von_mises
 # or thesis_von_mises_sum.

@@ -18,6 +18,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy, HistoryPolicy  # noqa: E402
 from rclpy.serialization import deserialize_message, serialize_message  # noqa: E402
 
 from bogie_common.testing import spin_until  # noqa: E402
+from bogie_common.hotspot_names import hotspot_names, join_names  # noqa: E402
 from bogie_msgs.msg import ContactForceBlock, FatigueState, ForceBlock, StressBlock  # noqa: E402
 from bogie_msgs.srv import GetFatigueState, ResetFatigue  # noqa: E402
 
@@ -48,8 +49,8 @@ def stress_block(n_samples: int = 7, n_hotspots: int = 5) -> StressBlock:
     msg.sample_period_s = 2.5e-4
     msg.n_samples = n_samples
     msg.element_ids = [101, 2_000_000_000, 7, 8, 9][:n_hotspots]
-    msg.points = ["centroid", "z1", "z2", "corner:12", "centroid"][:n_hotspots]
-    msg.labels = [f"hotspot {i}" for i in range(n_hotspots)]
+    msg.points_joined = "\n".join(["centroid", "z1", "z2", "corner:12", "centroid"][:n_hotspots])
+    msg.labels_joined = "\n".join(f"hotspot {i}" for i in range(n_hotspots))
     msg.measure = "signed_von_mises"
     msg.data_pa = RNG.normal(0.0, 80e6, n_samples * n_hotspots).tolist()
     msg.speed_m_s = 16.7
@@ -62,8 +63,8 @@ def fatigue_state(n_hotspots: int = 4) -> FatigueState:
     msg.header.stamp.sec = 99
     msg.header.frame_id = "leading_bogie"
     msg.element_ids = list(range(1, n_hotspots + 1))
-    msg.points = ["z1"] * n_hotspots
-    msg.labels = [f"joint {i}" for i in range(n_hotspots)]
+    msg.points_joined = "\n".join(["z1"] * n_hotspots)
+    msg.labels_joined = "\n".join(f"joint {i}" for i in range(n_hotspots))
     for field in ("damage_closed", "damage_with_residue", "cycles_counted", "max_range_pa",
                   "damage_rate_per_km", "damage_rate_per_hour", "remaining_life_km"):
         setattr(msg, field, RNG.uniform(0, 1, n_hotspots).tolist())
@@ -88,6 +89,18 @@ MESSAGES = {
     "StressBlock": stress_block,
     "FatigueState": fatigue_state,
 }
+
+
+def test_hotspot_names_travel_as_one_string_each_and_read_back():
+    """A 1,000-hotspot block carries its names in two strings, which split back to its lists."""
+    msg = stress_block(n_samples=2, n_hotspots=5)
+    points = [f"corner:{i}" for i in range(1000)]
+    labels = [f"CQUAD4 {i} corner:{i} – weld toe" for i in range(1000)]   # non-ASCII on purpose
+    msg.element_ids = list(range(1000))
+    msg.points_joined, msg.labels_joined = join_names(points), join_names(labels)
+    msg.data_pa = [0.0] * 2000
+    received = deserialize_message(serialize_message(msg), StressBlock)
+    assert hotspot_names(received) == (points, labels)
 
 
 def assert_same(received, sent):

@@ -139,21 +139,21 @@ def test_sigkill_at_graph_rates_keeps_a_prefix_of_every_topic(ros_context, ros_d
                                                               tmp_path, with_stress):
     n_hotspots, duration_s = 1000, 4.0
     ids = list(range(1, n_hotspots + 1))
-    points = [f"corner:{i}" for i in ids]
-    labels = [f"hotspot {i}" for i in ids]
+    points = "\n".join(f"corner:{i}" for i in ids)
+    labels = "\n".join(f"hotspot {i}" for i in ids)
     rng = np.random.default_rng(7)
     stress_data = rng.normal(0.0, 40e6, 100 * n_hotspots)
 
     def stress_block(i):
         msg = StressBlock(sequence=i, source_sequence=i, sample_period_s=1e-3, n_samples=100,
-                          element_ids=ids, points=points, labels=labels,
+                          element_ids=ids, points_joined=points, labels_joined=labels,
                           measure="signed_von_mises")
         msg.header = force_block(i).header
         msg.data_pa = stress_data + i
         return msg
 
     def fatigue_state(i):
-        msg = FatigueState(element_ids=ids, points=points, labels=labels,
+        msg = FatigueState(element_ids=ids, points_joined=points, labels_joined=labels,
                            sn_curve="IIW FAT90", mean_stress_model="none",
                            critical_damage=1.0, last_sequence=i, blocks_accepted=i)
         msg.header = force_block(5 * i).header

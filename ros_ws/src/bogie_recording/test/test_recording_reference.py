@@ -114,17 +114,17 @@ def sample_messages(store, index: int, n_hotspots: int = 7) -> dict:
         channel_names=channels, data_n=rng.normal(60e3, 5e3, 600),
         speed_m_s=16.666666666666668, distance_m=index * 1.6666666666666667)
     ids = np.arange(1000, 1000 + n_hotspots, dtype=np.uint32)
-    points = ["centroid"] + [f"corner:{i}" for i in range(1, n_hotspots)]
-    labels = [f"weld toe {i} – Ø" for i in range(n_hotspots)]  # non-ASCII on purpose
+    points = "\n".join(["centroid"] + [f"corner:{i}" for i in range(1, n_hotspots)])
+    labels = "\n".join(f"weld toe {i} – Ø" for i in range(n_hotspots))  # non-ASCII on purpose
     stress = t["bogie_msgs/msg/StressBlock"](
         header=header, run_id="5d1e4b2a-7c3f-4e8d-b9a0-1f2e3d4c5b6a", sequence=index,
         source_name="/dynamics_node", source_run_id="3f2c8a60-0d8e-4c57-9a4e-2b1f6c7d8e90",
         source_sequence=index, sample_period_s=1e-3,
-        n_samples=100, element_ids=ids, points=points, labels=labels,
+        n_samples=100, element_ids=ids, points_joined=points, labels_joined=labels,
         measure="signed_von_mises", data_pa=rng.normal(0, 40e6, 100 * n_hotspots),
         speed_m_s=16.666666666666668, distance_m=index * 1.6666666666666667)
     fatigue = t["bogie_msgs/msg/FatigueState"](
-        header=header, element_ids=ids, points=points, labels=labels,
+        header=header, element_ids=ids, points_joined=points, labels_joined=labels,
         damage_closed=rng.random(n_hotspots) * 1e-9,
         damage_with_residue=rng.random(n_hotspots) * 1e-9,
         cycles_counted=np.arange(n_hotspots) + 0.5,

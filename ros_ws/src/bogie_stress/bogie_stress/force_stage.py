@@ -10,6 +10,8 @@ superposed on the unit-stress table.
 """
 from __future__ import annotations
 
+import time
+
 import numpy as np
 from bogie_common.stream_integrity import BlockId, SequenceTracker, Verdict
 
@@ -43,6 +45,14 @@ class ForceStage:
         self.blocks_accepted = 0
         self.blocks_rejected = 0
         self.last_rejection = ""
+
+    def warm_up(self) -> float:
+        """Compile (or load from numba's cache) the kernels :meth:`process` runs, with one
+        zero-force sample, so that the first block does not wait for the compiler; nothing
+        is counted. Returns the seconds it took."""
+        start = time.perf_counter()
+        self.table.superpose(np.zeros((1, len(self.table.channels))), self.measure, self.threads)
+        return time.perf_counter() - start
 
     def process(self, block: BlockId, channel_names, n_samples: int, data_n,
                 sample_period_s: float) -> tuple[np.ndarray, Verdict]:

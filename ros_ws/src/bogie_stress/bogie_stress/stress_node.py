@@ -12,9 +12,12 @@ Subscribes bogie_msgs/ForceBlock on /bogie/forces, publishes bogie_msgs/StressBl
 content first, then the block's stream identity), header / speed / distance / sample
 period copied, the force block's identity (``source_name``, ``source_run_id``,
 ``source_sequence``) carried, its own ``run_id`` (a UUID of this start) and ``sequence``
-(from 0). A refused block (wrong channels, shape or period, NaN/Inf, an implausible
-force, a repeat, an implausible sequence jump) and a gap are reported on /diagnostics
-(ERROR / WARN) and the node keeps running.
+(from 0); the hotspots' points and labels go as one newline-joined string each
+(``points_joined``, ``labels_joined``). A refused block (wrong channels, shape or period,
+NaN/Inf, an implausible force, a repeat, an implausible sequence jump) and a gap are
+reported on /diagnostics (ERROR / WARN) and the node keeps running. The superposition
+kernel is compiled (or loaded from numba's cache) at start, before spinning
+(``ForceStage.warm_up``), so the first block's callback waits for no compiler.
 """
 from __future__ import annotations
 
@@ -25,6 +28,7 @@ from bogie_common.channel_threads import resolve_threads
 from bogie_common import topics
 from bogie_common.diagnostics import ERROR, WARN, Diagnostics
 from bogie_common.forwarding import forwarded
+from bogie_common.hotspot_names import join_names
 from bogie_common.message_arrays import set_array, typed_array
 from bogie_common.node_main import run_node
 from bogie_common.node_parameters import declare_parameters
@@ -74,17 +78,21 @@ class StressNode(Node):
         self._ids = LegacyRuns()
         self.run_id = str(uuid.uuid4())
         # The hotspot identity of every outgoing block, built once (1,000s of entries) and
-        # shared by the blocks (nothing changes a message once published).
+        # shared by the blocks (nothing changes a message once published); the names as one
+        # joined string each (bogie_common.hotspot_names).
         self._element_ids = typed_array(self.table.element_ids, "I")
-        self._points = self.table.point_labels.tolist()
-        self._labels = self.table.labels()
+        self._points = join_names(self.table.point_labels.tolist(), "hotspot points")
+        self._labels = join_names(self.table.labels(), "hotspot labels")
         self._sequence = 0
+        # Compile the kernels now, not in the first block's callback (seconds on a cold
+        # machine); from numba's cache: milliseconds.
+        warm_s = self.stage.warm_up()
         self._stress_pub = self.create_publisher(StressBlock, topics.STRESS, BLOCK_QOS)
         self._report = Diagnostics(self)
         self.create_subscription(ForceBlock, topics.FORCES, self._on_forces, BLOCK_QOS)
         self.get_logger().info(f"{self.table.n_points} hotspots from {p['table_path']}, "
                                f"channels {list(self.table.channels)}, measure {self.measure}, "
-                               f"{self.threads} threads, run {self.run_id}")
+                               f"{self.threads} threads, run {self.run_id}, kernels ready in {warm_s:.2f} s")
 
     blocks_accepted = forwarded("stage.blocks_accepted")
     blocks_rejected = forwarded("stage.blocks_rejected")
@@ -114,8 +122,8 @@ class StressNode(Node):
         out.sample_period_s = block.sample_period_s
         out.n_samples = stress.shape[0]
         set_array(out, "element_ids", self._element_ids, "I")
-        out.points = self._points
-        out.labels = self._labels
+        out.points_joined = self._points
+        out.labels_joined = self._labels
         out.measure = self.measure
         set_array(out, "data_pa", stress, "d")
         out.speed_m_s = block.speed_m_s

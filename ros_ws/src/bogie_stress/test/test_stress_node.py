@@ -99,7 +99,7 @@ def test_force_blocks_in_stress_blocks_out(ros_context, table_file):
         assert out.header.stamp.sec == 100 + sequence and out.header.frame_id == "leading_bogie"
         assert out.speed_m_s == 20.0 and out.distance_m == 1.5 * sequence
         assert out.sample_period_s == 0.002 and out.measure == "max_principal"
-        assert list(out.element_ids) == [1, 20] and list(out.points) == ["centroid", "z1"]
+        assert list(out.element_ids) == [1, 20] and out.points_joined == "centroid\nz1"
     assert [out.sequence for out in received] == [0, 1, 2]
     messages = [status.message for report in diagnostics for status in report.status
                 if status.level == DiagnosticStatus.ERROR]
