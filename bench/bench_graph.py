@@ -554,8 +554,9 @@ def legacy_and_float32_wire_costs(blocks) -> tuple[tuple[float, float], tuple]:
     data = [np.frombuffer(m.data_pa, dtype=np.float64).reshape(m.n_samples, -1) for m in blocks]
     push_s = {}
     for dtype in (np.float32, np.float64):
-        stream = StreamingRainflow(data[0].shape[1], model=build_model({}))
         typed = [d.astype(dtype) for d in data]
+        StreamingRainflow(data[0].shape[1], model=build_model({})).push(typed[0])   # compiled for dtype, untimed
+        stream = StreamingRainflow(data[0].shape[1], model=build_model({}))
         t = time.perf_counter()
         for d in typed:
             stream.push(d)
@@ -642,6 +643,7 @@ def print_costs(costs: list[tuple[str, float]]) -> None:
 
 
 def main(argv=None) -> int:
+    global SAMPLE_RATE_HZ, WARMUP_BLOCKS, BLOCK_SIZE
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--quick", action="store_true", help="10 s live runs, 20 s of forces as fast as possible")
     parser.add_argument("--live-s", type=float, help="force time of each live run [s]")
@@ -665,7 +667,6 @@ def main(argv=None) -> int:
     parser.add_argument("--sample-rate-hz", type=float, default=SIMULATED_RATE_HZ,
                         help="rate of the replayed forces (default 10000; 1000: the former benchmark's, decimated)")
     args = parser.parse_args(argv)
-    global SAMPLE_RATE_HZ, WARMUP_BLOCKS, BLOCK_SIZE
     SAMPLE_RATE_HZ = args.sample_rate_hz
     BLOCK_SIZE = args.block_size
     WARMUP_BLOCKS = int(WARMUP_S * SAMPLE_RATE_HZ / BLOCK_SIZE)
