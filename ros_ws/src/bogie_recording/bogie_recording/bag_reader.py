@@ -231,9 +231,9 @@ def iter_raw_records(path: str, strict: bool = False, chunks: bool = True) -> It
 
     The walk is MCAP's record framing (opcode u8, length u64, body; MCAP specification,
     "Records"); other records (indexes, attachments, the summary section) are skipped.
-    The file is read record by record, so memory is one chunk. A file that ends early (no
-    footer, a cut record, a chunk failing its CRC or not decompressing) yields what
-    precedes the damage, a whole chunk or nothing of it; then, with ``strict``,
+    The file is read record by record, so memory is a few chunks (:func:`_zstd_into_pool`).
+    A file that ends early (no footer, a cut record, a chunk failing its CRC or not
+    decompressing) yields what precedes the damage, a whole chunk or nothing of it; then, with ``strict``,
     :class:`TruncatedBagError` is raised, else a :class:`RuntimeWarning` names the file.
     ``chunks=False`` skips the chunks unopened (the records outside them only).
     """
