@@ -65,6 +65,7 @@ jobs): figures are noisy; the load average is printed.
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import platform
 import threading
@@ -442,10 +443,8 @@ def stage_costs(params: Path, log: Path, n_blocks: int = 30) -> list[tuple[str, 
     from bogie_common.stream_integrity import BlockId
     from bogie_dynamics.ros_blocks import to_msg
     from bogie_fatigue.fatigue_node import FatigueNode
-    from bogie_msgs.msg import FatigueState, StressBlock
     from bogie_stress.stress_node import StressNode
     from rclpy.context import Context
-    from rclpy.serialization import deserialize_message, serialize_message
 
     context = Context()
     rclpy.init(context=context, domain_id=next_domain_id(), args=["--ros-args", "--params-file", str(params)])
@@ -469,41 +468,11 @@ def stage_costs(params: Path, log: Path, n_blocks: int = 30) -> list[tuple[str, 
             state = fatigue.state_message()
             state_s += time.perf_counter() - t
         t2 = time.perf_counter()
-        serialized = [serialize_message(m) for m in out[1:]]
-        t3 = time.perf_counter()
-        for wire in serialized:
-            deserialize_message(wire, StressBlock)
-        deserialize_s = time.perf_counter() - t3
-        before_s, float32_s = legacy_and_float32_wire_costs(out[1:])
-        t3a = time.perf_counter()
-        for block in out[1:]:   # what the hotspots' joined names cost on the wire
-            block.points_joined = block.labels_joined = ""
-        bare = [serialize_message(m) for m in out[1:]]
-        t3b = time.perf_counter()
-        for wire in bare:
-            deserialize_message(wire, StressBlock)
-        t3c = time.perf_counter()
-        for _ in range(n_blocks):
-            wire = serialize_message(state)
-        t5 = time.perf_counter()
-        for _ in range(n_blocks):
-            deserialize_message(wire, FatigueState)
-        t6 = time.perf_counter()
+        wire = wire_costs(out[1:], [state] * n_blocks)
         costs = [("stress_node: superpose + StressBlock", (t1 - t0) / n_blocks),
                  ("fatigue_node: rainflow + Miner (accept)", (t2 - t1 - state_s) / n_blocks),
-                 (f"StressBlock serialize ({len(serialized[0]) / 1e6:.2f} MB)", (t3 - t2) / n_blocks),
-                 ("StressBlock deserialize", deserialize_s / n_blocks),
-                 ("  the same without the joined names: serialize", (t3b - t3a) / n_blocks),
-                 ("  ... and deserialize", (t3c - t3b) / n_blocks),
-                 ("  before issue 17 (2,000 string[] names): serialize", before_s[0]),
-                 ("  ... and deserialize", before_s[1]),
-                 (f"  float32 data (not adopted): convert + serialize ({float32_s[3] / 1e6:.2f} MB)", float32_s[0]),
-                 ("  ... and deserialize", float32_s[1]),
-                 ("  rainflow + Miner push, fresh counter: float64", float32_s[2][0]),
-                 ("  ... the same samples as float32", float32_s[2][1]),
                  ("fatigue_node: FatigueState message (after each block)", state_s / n_blocks),
-                 (f"FatigueState serialize ({len(wire) / 1e3:.0f} kB)", (t5 - t3c) / n_blocks),
-                 ("FatigueState deserialize (observer)", (t6 - t5) / n_blocks)]
+                 *wire]
         stress.destroy_node()
         fatigue.destroy_node()
     finally:
@@ -511,49 +480,77 @@ def stage_costs(params: Path, log: Path, n_blocks: int = 30) -> list[tuple[str, 
     return costs
 
 
-def legacy_and_float32_wire_costs(blocks) -> tuple[tuple[float, float], tuple]:
-    """Per-block costs [s] of two layouts StressBlock does not have, measured beside its own.
+def wire_costs(blocks, states, rounds: int = 3) -> list[tuple[str, float]]:
+    """CPU time per message [s] of rclpy's serialisation and deserialisation of the stress node's
+    blocks and the fatigue node's states, beside layouts the messages do not have (best of
+    ``rounds`` rounds, the variants taken in turn in each round, so that the machine's load
+    and the allocator's state fall on all of them alike; the calling thread's CPU time, which
+    leaves out the kernels' idle pool threads).
 
-    Before issue 17 (``string[] points``, ``string[] labels``): a ForceBlock with the same
-    2,000 names in its ``string[] channel_names`` and the same float64 data has that wire
-    layout (names, then the samples). Float32 stress (issue 17 item 5, not adopted): a
-    ContactForceBlock (``float32[]``) with the block's names in ``channel_names`` and the
-    samples converted to float32 (the conversion is timed with the serialisation), and the
-    rainflow + Miner push of a fresh counter on the float64 samples and on the same samples
-    as float32 (per block)."""
+    * StressBlock as published, and without its joined names (what the names still cost);
+    * before issue 17 (``string[] points``, ``string[] labels``): a ForceBlock with the same
+      2,000 names in its ``string[] channel_names`` and the same float64 data has that wire
+      layout (names, then the samples);
+    * float32 stress (issue 17 item 5, not adopted): a ContactForceBlock (``float32[]``) with
+      the block's joined names in ``channel_names`` and the samples converted to float32 (the
+      conversion counted with the serialisation);
+    * FatigueState as published, and before issue 17 (emulated as the stress block is: its
+      names in a ForceBlock's ``channel_names``, its eight float64[] fields in ``data_n``).
+    Then the rainflow + Miner push of a fresh counter on the float64 samples and on the same
+    samples as float32 (after an untimed push that compiles the float32 kernels)."""
     from bogie_common.hotspot_names import hotspot_names
     from bogie_common.message_arrays import set_array
+    from bogie_fatigue.fatigue_node import STATE_ARRAYS
     from bogie_fatigue.model_config import build_model
     from bogie_fatigue.rainflow import StreamingRainflow
-    from bogie_msgs.msg import ContactForceBlock, ForceBlock
+    from bogie_msgs.msg import ContactForceBlock, FatigueState, ForceBlock, StressBlock
     from rclpy.serialization import deserialize_message, serialize_message
 
-    names = [n for msg in blocks[:1] for n in sum(hotspot_names(msg), [])]
-    legacy = []
+    names = [n for part in hotspot_names(blocks[0]) for n in part]
+    bare, legacy = [], []
     for msg in blocks:
+        nameless = StressBlock(n_samples=msg.n_samples, element_ids=msg.element_ids)
+        set_array(nameless, "data_pa", msg.data_pa, "d")
+        bare.append(nameless)
         old = ForceBlock(channel_names=names, n_samples=msg.n_samples)
         set_array(old, "data_n", msg.data_pa, "d")
         legacy.append(old)
-    t0 = time.perf_counter()
-    wires = [serialize_message(m) for m in legacy]
-    t1 = time.perf_counter()
-    for wire in wires:
-        deserialize_message(wire, ForceBlock)
-    t2 = time.perf_counter()
-    before = ((t1 - t0) / len(blocks), (t2 - t1) / len(blocks))
-    t2 = time.perf_counter()
-    wires = []
-    for msg in blocks:
+
+    def float32_wire(msg):
         narrow = ContactForceBlock(channel_names=[msg.points_joined, msg.labels_joined], n_samples=msg.n_samples)
         set_array(narrow, "data_n", np.frombuffer(msg.data_pa, dtype=np.float64).astype(np.float32), "f")
-        wires.append(serialize_message(narrow))
-    t3 = time.perf_counter()
-    for wire in wires:
-        deserialize_message(wire, ContactForceBlock)
-    t4 = time.perf_counter()
+        return serialize_message(narrow)
+
+    state_names = [n for part in hotspot_names(states[0]) for n in part]
+    old_states = []
+    for state in states:      # its 8 float64[] per hotspot as one array: the same bytes on the wire
+        old = ForceBlock(channel_names=state_names)
+        set_array(old, "data_n", np.concatenate([np.frombuffer(getattr(state, f), dtype=np.float64)
+                                                 for f in STATE_ARRAYS]), "d")
+        old_states.append(old)
+    variants = {"StressBlock": (blocks, serialize_message, StressBlock),
+                "no names": (bare, serialize_message, StressBlock),
+                "before": (legacy, serialize_message, ForceBlock),
+                "float32": (blocks, float32_wire, ContactForceBlock),
+                "FatigueState": (states, serialize_message, FatigueState),
+                "FatigueState before": (old_states, serialize_message, ForceBlock)}
+    best, size = {}, {}
+    for _ in range(rounds):
+        for name, (messages, serialize, message_type) in variants.items():
+            ser_s = de_s = 0.0
+            for m in messages:      # one at a time, as a hop handles them
+                t0 = time.thread_time()
+                wire = serialize(m)
+                t1 = time.thread_time()
+                deserialize_message(wire, message_type)
+                t2 = time.thread_time()
+                ser_s, de_s = ser_s + t1 - t0, de_s + t2 - t1
+            ser, de = best.get(name, (math.inf, math.inf))
+            best[name] = (min(ser, ser_s / len(messages)), min(de, de_s / len(messages)))
+            size[name] = len(wire)
     data = [np.frombuffer(m.data_pa, dtype=np.float64).reshape(m.n_samples, -1) for m in blocks]
     push_s = {}
-    for dtype in (np.float32, np.float64):
+    for dtype in (np.float64, np.float32):
         typed = [d.astype(dtype) for d in data]
         StreamingRainflow(data[0].shape[1], model=build_model({})).push(typed[0])   # compiled for dtype, untimed
         stream = StreamingRainflow(data[0].shape[1], model=build_model({}))
@@ -561,9 +558,22 @@ def legacy_and_float32_wire_costs(blocks) -> tuple[tuple[float, float], tuple]:
         for d in typed:
             stream.push(d)
             stream.damage_with_residue
-        push_s[dtype] = time.perf_counter() - t
-    return before, ((t3 - t2) / len(blocks), (t4 - t3) / len(blocks),
-                    (push_s[np.float64] / len(blocks), push_s[np.float32] / len(blocks)), len(wires[0]))
+        push_s[dtype] = (time.perf_counter() - t) / len(blocks)
+    return [(f"StressBlock serialize ({size['StressBlock'] / 1e6:.2f} MB), CPU", best["StressBlock"][0]),
+            ("StressBlock deserialize, CPU", best["StressBlock"][1]),
+            ("  the same without the joined names: serialize", best["no names"][0]),
+            ("  ... and deserialize", best["no names"][1]),
+            ("  before issue 17 (2,000 string[] names): serialize", best["before"][0]),
+            ("  ... and deserialize", best["before"][1]),
+            (f"  float32 data (not adopted): convert + serialize ({size['float32'] / 1e6:.2f} MB)",
+             best["float32"][0]),
+            ("  ... and deserialize", best["float32"][1]),
+            ("  rainflow + Miner push, fresh counter: float64 (wall)", push_s[np.float64]),
+            ("  ... the same samples as float32 (wall)", push_s[np.float32]),
+            (f"FatigueState serialize ({size['FatigueState'] / 1e3:.0f} kB), CPU", best["FatigueState"][0]),
+            ("FatigueState deserialize (observer), CPU", best["FatigueState"][1]),
+            ("  before issue 17 (2,000 string[] names): serialize", best["FatigueState before"][0]),
+            ("  ... and deserialize", best["FatigueState before"][1])]
 
 
 # ------------------------------------------------------------------------------- report

@@ -5,9 +5,10 @@ Each block and each state names its columns (docs/conventions.md, "Hotspot ident
 the names travel as one string each, ``points_joined`` and ``labels_joined``, the names
 joined by ``"\n"`` in ``element_ids`` order, instead of the ``string[] points`` /
 ``string[] labels`` of earlier recordings: for 1,000 hotspots the 2,000 separate strings
-were 45 % of a stress block's serialisation and 60 % of its deserialisation (one CDR
-string and one Python object each), one joined string is one copy, and a receiver tells
-"the same set as the last block" by one string comparison. Every block stays
+(one CDR string and one Python object each) more than doubled the CPU of a stress block's
+serialisation and deserialisation (bench/bench_graph.py ``--work-only``: 1.02 -> 0.46
+and 1.11 -> 0.50 ms per block of 100 x 1,000), one joined string is one copy, and a
+receiver tells "the same set as the last block" by one string comparison. Every block stays
 self-describing (a bag or a late joiner needs no other topic).
 
 :func:`hotspot_names` reads either layout (each bag is decoded with its own schema), so
