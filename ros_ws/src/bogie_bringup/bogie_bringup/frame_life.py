@@ -14,12 +14,30 @@ shell model the worse of its two fibres z1, z2):
 
 A point is *missed* when its damage exceeds the largest damage of the live hotspot set:
 the hotspots, chosen from unit loads, do not contain the worst point of this history.
+
+Beside the VTU, a PNG of the same frame (:func:`write_picture`), drawn as the demo draws its
+life map (``report.plot_frame_life``): every element coloured by log10 of its remaining
+life [km] (:data:`LIFE_CAP_KM` and beyond in the top colour, no finite life grey), the worst
+point marked, seen from above and from inside the frame around that point.  Any mix of
+element types is drawn: shells as their polygon, solids by their faces
+(:func:`cell_faces`), a triangle as a quad whose last corner repeats.
 """
 from __future__ import annotations
 
 from pathlib import Path
 
 import numpy as np
+
+#: Remaining lives [km] coloured up to this value (longer lives in the top colour): about 300
+#: years at 1,000 km a day, beyond any service life of a bogie frame.
+LIFE_CAP_KM = 1e8
+#: Radius [m] of the close-up view around the worst point.
+CLOSE_UP_M = 0.25
+#: Corner lists of the faces of each cell type (VTK corner order), for the picture.
+FACES = {"triangle": ((0, 1, 2),), "quad": ((0, 1, 2, 3),),
+         "tetra": ((0, 1, 2), (0, 1, 3), (1, 2, 3), (0, 2, 3)),
+         "wedge": ((0, 1, 2), (3, 4, 5), (0, 1, 4, 3), (1, 2, 5, 4), (2, 0, 3, 5)),
+         "hexahedron": ((0, 1, 2, 3), (4, 5, 6, 7), (0, 1, 5, 4), (1, 2, 6, 5), (2, 3, 7, 6), (3, 0, 4, 7))}
 
 
 def hotspot_mask(table, hotspot_table) -> np.ndarray:
@@ -39,12 +57,12 @@ def missed_points(damage, is_hotspot) -> np.ndarray:
     return index[np.argsort(-damage[index], kind="stable")]
 
 
-def write_vtu(path, table, damage, max_range_pa, remaining_km, is_hotspot) -> Path:
-    """The VTU file of the module docstring; the per-point arrays are in ``table``'s order."""
+def write_vtu(path, mesh, damage, max_range_pa, remaining_km, is_hotspot) -> Path:
+    """The VTU file of the module docstring; the per-point arrays are in the order of the
+    points of the table whose mesh ``mesh`` is (``bogie_stress.table_mesh.table_mesh``)."""
     import meshio
-    from bogie_stress.table_mesh import element_reduce, table_mesh
+    from bogie_stress.table_mesh import element_reduce
 
-    mesh = table_mesh(table)
     with np.errstate(divide="ignore"):
         log_life = np.log10(np.asarray(remaining_km, dtype=float))
     log_life[~np.isfinite(log_life)] = np.nan
@@ -80,11 +98,55 @@ def missed_summary(damage, is_hotspot, names, top: int = 5) -> list[str]:
             f"{n_live} live hotspots (D = {worst_live:.3e}): {listed}" + (" ..." if missed.size > top else "")]
 
 
-def frame_outputs(vtu, table, hotspot_table, damage, max_range_pa, remaining_km) -> list[str]:
-    """Write the VTU of ``table``'s points (``hotspot_table``: the live hotspots) and return
-    the summary lines: the missed points, then where the file is."""
+def cell_faces(mesh) -> tuple[np.ndarray, np.ndarray]:
+    """(corners [m] (n_faces, 4, 3), cell index of each face) of every cell of ``mesh``, in
+    the order of ``mesh.element_ids``: a shell cell is one face, a solid one its faces
+    (:data:`FACES`); a face of three corners repeats its last one (a quad with a side of
+    length zero draws as the triangle)."""
+    corners, cells, first = [], [], 0
+    for cell_type, rows in mesh.blocks:
+        for face in FACES[cell_type]:
+            picked = list(face) + [face[-1]] * (4 - len(face))
+            corners.append(mesh.points_m[rows[:, picked]])
+            cells.append(first + np.arange(len(rows)))
+        first += len(rows)
+    return np.concatenate(corners), np.concatenate(cells)
+
+
+def write_picture(path, mesh, remaining_km, worst_point_m, title: str) -> Path:
+    """The PNG of the module docstring (``remaining_km``: per point of the table)."""
+    from bogie_stress.table_mesh import element_reduce
+
+    from .report import plot_frame_life
+
+    corners, cell = cell_faces(mesh)
+    life = element_reduce(mesh, remaining_km, "min")[cell]
+    centres = corners.mean(axis=1)
+    h = np.asarray(worst_point_m, float)
+    inward = mesh.points_m.mean(axis=0) - h
+    inward[2] = 0.0
+    towards_inside = inward / (np.linalg.norm(inward) or 1.0) + np.array([0.0, 0.0, 0.5])
+    views = [("from above", (0.0, 0.0, 1.0), np.ones(len(cell), bool)),
+             (f"from inside the frame, {CLOSE_UP_M} m around the worst point", towards_inside,
+              np.linalg.norm(centres - h, axis=1) < CLOSE_UP_M)]
+    return plot_frame_life(corners, life, h, views, Path(path), title, LIFE_CAP_KM, quantity="remaining life [km]",
+                           beyond="no failure in service", marker="worst point")
+
+
+def frame_outputs(vtu, table, hotspot_table, damage, max_range_pa, remaining_km, mesh=None,
+                  title: str = "") -> list[str]:
+    """Write the VTU and the picture (the VTU's name with ``.png``) of ``table``'s points
+    (``hotspot_table``: the live hotspots; ``mesh``: the table's, read if not given) and
+    return the summary lines: the missed points, then where the files are."""
+    from bogie_stress.table_mesh import table_mesh
+
+    mesh = table_mesh(table) if mesh is None else mesh
     is_hotspot = hotspot_mask(table, hotspot_table)
-    path = write_vtu(vtu, table, damage, max_range_pa, remaining_km, is_hotspot)
+    path = write_vtu(vtu, mesh, damage, max_range_pa, remaining_km, is_hotspot)
+    worst = int(np.argmax(np.asarray(damage, dtype=float)))
     names = [f"{e}:{p}" for e, p in zip(table.element_ids.tolist(), table.point_labels.tolist())]
+    picture = write_picture(path.with_suffix(".png"), mesh, remaining_km, table.coordinates_m[worst],
+                            f"{title or path.stem}: remaining life of every element (worst point {names[worst]})")
     return missed_summary(damage, is_hotspot, names) + [f"whole frame: {path} (cell data damage, log10_life_km, "
-                                                        f"max_range_pa, is_hotspot; open in ParaView)"]
+                                                        f"max_range_pa, is_hotspot; open in ParaView), "
+                                                        f"picture {picture}"]

@@ -260,13 +260,14 @@ def life(bag: str, config: Path | None = None, table_path: str | None = None, st
 
 
 def write_frame(state, config: Path, table_path: str | None, vtu: Path) -> list[str]:
-    """The whole frame's VTU of an ``--all-points`` state and the summary lines
-    (:func:`bogie_bringup.frame_life.frame_outputs`)."""
+    """The whole frame's VTU and picture (``vtu`` with ``.png``) of an ``--all-points`` state
+    and the summary lines (:func:`bogie_bringup.frame_life.frame_outputs`)."""
     from .frame_life import frame_outputs
 
     table, _measure = stress_model(config, table_path, all_points=True)
     live, _measure = stress_model(config, table_path)
-    return frame_outputs(vtu, table, live, state.damage_with_residue, state.max_range_pa, state.remaining_life_km)
+    return frame_outputs(vtu, table, live, state.damage_with_residue, state.max_range_pa, state.remaining_life_km,
+                         title=f"{Path(vtu).stem} ({state.distance_m / 1e3:.2f} km)")
 
 
 def cmd_life(args) -> int:
@@ -315,6 +316,6 @@ def register(subparsers) -> None:
     parser.add_argument("--top", type=int, default=10, help="hotspots in the table")
     parser.add_argument("--json", action="store_true", help="print JSON instead of the table")
     parser.add_argument("--all-points", action="store_true",
-                        help="every point of the table, not only the hotspots; writes the frame's VTU")
+                        help="every point of the table, not only the hotspots; writes the frame's VTU and its picture")
     parser.add_argument("--vtu", help=f"VTU file of --all-points (default {DEFAULT_FRAME_DIR}/<bag name>.vtu)")
     parser.set_defaults(func=cmd_life)

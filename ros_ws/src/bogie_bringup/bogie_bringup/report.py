@@ -122,26 +122,37 @@ def plot_damage_over_distance(distance_m, damage, labels, path: Path, title: str
     return _curves(np.asarray(distance_m) / 1e3, damage, labels, "distance [km]", "damage D [-]", path, title, 1.0)
 
 
-def plot_frame_life(corners_m, passes, hotspot_m, views, path: Path, title: str, no_failure: float = 1e6) -> Path:
+def frame_colours(lives, no_failure: float):
+    """(RGBA per value, norm, colour map) of the frame pictures: log10 of ``lives`` from the
+    shortest (at least 1) up to ``no_failure`` (longer lives in the top colour), infinite or
+    NaN lives grey."""
+    lives = np.asarray(lives, float)
+    finite = np.isfinite(lives)
+    low = np.log10(max(lives[finite].min(), 1.0)) if finite.any() else 0.0
+    top = np.log10(no_failure)
+    norm = matplotlib.colors.Normalize(vmin=min(np.floor(low), top - 1), vmax=top, clip=True)
+    cmap = matplotlib.colormaps["turbo_r"]
+    colour = np.where(finite[:, None], cmap(norm(np.log10(np.where(finite, np.maximum(lives, 1.0), 1.0)))),
+                      matplotlib.colors.to_rgba("0.85"))
+    return colour, norm, cmap
+
+
+def plot_frame_life(corners_m, passes, hotspot_m, views, path: Path, title: str, no_failure: float = 1e6,
+                    quantity: str = "passes to failure", beyond: str = "no failure", marker: str = "hotspot") -> Path:
     """The frame's elements as filled polygons coloured by log10 passes to failure (cf. thesis Fig. 8.3 / 8.4).
 
-    ``corners_m`` (n, k, 3): element corners [m]; ``passes`` (n,): passes to failure, coloured from
-    the fewest up to ``no_failure`` (lives beyond it in the top colour: no failure in the thesis's
-    sense; infinite lives grey); ``hotspot_m``: the point marked with a cross. ``views``: (name,
-    direction towards the viewer, boolean mask of the elements drawn) per panel; each panel is an
-    orthographic projection drawn back to front (painter's algorithm), so nearer walls hide farther ones.
+    ``corners_m`` (n, k, 3): polygon corners [m] (an element, or a face of a solid one); ``passes``
+    (n,): passes to failure (or another life: ``quantity``, e.g. remaining life [km]), coloured from
+    the fewest up to ``no_failure`` (lives beyond it in the top colour: ``beyond``, no failure in
+    the thesis's sense; infinite lives grey, :func:`frame_colours`); ``hotspot_m``: the point marked
+    with a cross (``marker``). ``views``: (name, direction towards the viewer, boolean mask of the
+    polygons drawn) per panel; each panel is an orthographic projection drawn back to front
+    (painter's algorithm), so nearer walls hide farther ones.
     """
     from matplotlib.collections import PolyCollection
 
     corners = np.asarray(corners_m, float)
-    passes = np.asarray(passes, float)
-    finite = np.isfinite(passes)
-    low = np.log10(max(passes[finite].min(), 1.0)) if finite.any() else 0.0
-    top = np.log10(no_failure)
-    norm = matplotlib.colors.Normalize(vmin=min(np.floor(low), top - 1), vmax=top, clip=True)
-    cmap = matplotlib.colormaps["turbo_r"]
-    colour = np.where(finite[:, None], cmap(norm(np.log10(np.where(finite, np.maximum(passes, 1.0), 1.0)))),
-                      matplotlib.colors.to_rgba("0.85"))
+    colour, norm, cmap = frame_colours(passes, no_failure)
     fig, axes = plt.subplots(1, len(views), figsize=(6.5 * len(views), 5.5), squeeze=False)
     for axis, (name, direction, mask) in zip(axes[0], views):
         d = np.asarray(direction, float) / np.linalg.norm(direction)
@@ -154,7 +165,7 @@ def plot_frame_life(corners_m, passes, hotspot_m, views, path: Path, title: str,
         polygons = np.stack([corners[order] @ right, corners[order] @ up], axis=-1)
         axis.add_collection(PolyCollection(polygons, facecolors=colour[order], edgecolors="0.4", linewidths=0.1))
         h = np.asarray(hotspot_m, float)
-        axis.plot(h @ right, h @ up, "x", color="k", ms=14, mew=2.5, label="hotspot")
+        axis.plot(h @ right, h @ up, "x", color="k", ms=14, mew=2.5, label=marker)
         axis.autoscale_view()
         axis.set_aspect("equal")
         axis.set_title(name, fontsize=9)
@@ -162,7 +173,7 @@ def plot_frame_life(corners_m, passes, hotspot_m, views, path: Path, title: str,
         axis.set_yticks([])
         axis.legend(loc="lower right", fontsize=8)
     bar = fig.colorbar(matplotlib.cm.ScalarMappable(norm=norm, cmap=cmap), ax=axes[0].tolist(), shrink=0.8)
-    bar.set_label(f"log10 passes to failure (top colour: beyond {no_failure:.0e}, no failure; grey: infinite)")
+    bar.set_label(f"log10 {quantity}\n(top colour: beyond {no_failure:.0e}, {beyond}; grey: infinite)")
     fig.suptitle(title)
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=110)

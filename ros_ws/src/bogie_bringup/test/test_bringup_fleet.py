@@ -149,7 +149,7 @@ def test_killed_worker_is_retried_with_the_same_result(fleet, small_table):
 
 def test_all_points_ledger_writes_each_bogies_frame(fleet, small_table, tmp_path, capsys):
     """--all-points: per bogie a VTU whose cells carry the ledger's worst point of each element,
-    and the points above every live hotspot (here: the table's first two points) listed."""
+    its picture, and the points above every live hotspot (here: the table's first two points) listed."""
     import meshio
 
     from bogie_bringup.fleet.cli import print_frames
@@ -173,6 +173,18 @@ def test_all_points_ledger_writes_each_bogies_frame(fleet, small_table, tmp_path
     above = int(np.count_nonzero(damage > damage[:2].max()))
     out = capsys.readouterr().out
     assert (f"{above} of {table.n_points} points exceed" in out) if above else "no point" in out
+    # the picture of the bogie's remaining life, read back: the shortest life's colour is drawn
+    from matplotlib.image import imread
+
+    from bogie_bringup.frame_life import LIFE_CAP_KM
+    from bogie_bringup.report import frame_colours
+
+    png = tmp_path / "frame_V1__leading.png"
+    assert f"picture {png}" in out
+    life_km = np.array([row["remaining_km"] for row in rows])
+    colour = frame_colours(life_km, LIFE_CAP_KM)[0][int(np.argmin(life_km)), :3]
+    views = imread(png)[:, :1100, :3]                        # the colour bar (every colour) is to the right
+    assert np.count_nonzero(np.all(np.abs(views - colour) < 2.5 / 255, axis=-1)) > 50
 
 
 def test_bogie_run_names_its_table_and_fleet_tells_another(fleet, small_table, tmp_path):

@@ -92,3 +92,60 @@ def test_geometry_of_a_renamed_partial_build_is_found(frame_run):
     assert kind == "bdf" and path.is_file()
     if ".partial" in recorded:            # the build wrote it in its work folder, since renamed
         assert ".partial" not in str(path)
+
+
+#: Columns of the pictures' two views (the colour bar, which shows every colour, is right of them).
+VIEWS_PX = slice(0, 1100)
+
+
+def shows_colour_of(png, lives, index, columns=VIEWS_PX) -> int:
+    """Pixels of the views (``columns``) of the picture ``png`` in the colour of
+    ``lives[index]`` (report.frame_colours)."""
+    from matplotlib.image import imread
+
+    from bogie_bringup.frame_life import LIFE_CAP_KM
+    from bogie_bringup.report import frame_colours
+
+    colour = frame_colours(lives, LIFE_CAP_KM)[0][index, :3]
+    views = imread(png)[:, columns, :3]
+    return int(np.count_nonzero(np.all(np.abs(views - colour) < 2.5 / 255, axis=-1)))
+
+
+def test_picture_colours_the_frame_by_each_elements_remaining_life(frame_run):
+    """The PNG beside the VTU, read back: the demo's picture size, and the colour of the
+    element of shortest life is on it (in the close-up around the worst point)."""
+    from matplotlib.image import imread
+
+    table, _hotspots, _config, _bag, state, vtu, lines = frame_run
+    png = vtu.with_suffix(".png")
+    assert f"picture {png}" in lines[-1]
+    assert imread(png).shape[:2] == (605, 1430)              # 13 x 5.5 in at 110 dpi, two views
+    life_km = np.asarray(state.remaining_life_km)
+    assert np.isfinite(life_km).all() and life_km.min() < life_km.max()
+    shortest = int(np.argmin(life_km))
+    assert shows_colour_of(png, life_km, shortest) > 50
+    assert shows_colour_of(png, life_km, shortest, columns=slice(600, 1100)) > 50   # in the close-up too
+    median = int(np.argsort(life_km)[life_km.size // 2])
+    assert shows_colour_of(png, life_km, median) > 50
+
+
+def test_picture_draws_a_mesh_of_mixed_element_types(tmp_path):
+    """Triangles, quads and a hexahedron in one mesh (the case that stopped the picture): each
+    shell cell is one face, the solid its six; a triangle repeats its last corner."""
+    from matplotlib.image import imread
+
+    from bogie_bringup.frame_life import cell_faces, write_picture
+    from bogie_stress.table_mesh import TableMesh
+
+    points = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [2, 0, 0], [2, 1, 0],
+                       [0, 0, 1], [1, 0, 1], [1, 1, 1], [0, 1, 1]], float) * 0.1
+    blocks = [("triangle", np.array([[1, 4, 5]])), ("quad", np.array([[1, 5, 2, 1]])),
+              ("hexahedron", np.array([[0, 1, 2, 3, 6, 7, 8, 9]]))]
+    mesh = TableMesh(points, blocks, np.array([11, 12, 13]), np.array([0, 1, 2, 2]))
+    corners, cell = cell_faces(mesh)
+    np.testing.assert_array_equal(cell, [0, 1] + [2] * 6)
+    np.testing.assert_array_equal(corners[0], points[[1, 4, 5, 5]])
+    np.testing.assert_array_equal(corners[2], points[[0, 1, 2, 3]])
+    png = write_picture(tmp_path / "mixed.png", mesh, [1e3, 1e5, 1e7, 1e6], points[4], "mixed")
+    assert imread(png).shape[:2] == (605, 1430)
+    assert shows_colour_of(png, [1e3, 1e5, 1e7, 1e6], 0) > 50         # the triangle, in its own colour

@@ -7,7 +7,8 @@
 
 Prints the Dask dashboard's address, a progress bar, then the worst bogies and the
 worst hotspots; writes the ledger folder (``ledger.parquet``/``.csv``, ``errors.csv``,
-``bags.csv``, states) and ``damage_vs_distance.png``.
+``bags.csv``, states) and ``damage_vs_distance.png``; with ``--all-points`` per bogie the
+frame's VTU and the picture of its remaining life.
 """
 from __future__ import annotations
 
@@ -35,7 +36,8 @@ def register(subparsers) -> None:
     parser.add_argument("--workers", type=int, help="worker processes of the embedded cluster (default: cores)")
     parser.add_argument("--top", type=int, default=10, help="rows of the printed tables")
     parser.add_argument("--all-points", action="store_true",
-                        help="every point of the table, not only the hotspots; a frame VTU per bogie in the ledger")
+                        help="every point of the table, not only the hotspots; per bogie a frame VTU and its "
+                             "picture in the ledger")
     parser.set_defaults(func=cmd_fleet)
 
 
@@ -108,9 +110,12 @@ def print_summary(rows: list[dict], errors: list, top: int) -> None:
 
 
 def print_frames(rows: list[dict], table, hotspot_table, directory: Path) -> None:
-    """Per bogie of an ``--all-points`` ledger: its frame VTU ``frame_<bogie>.vtu`` and the
-    points the live hotspots missed (:mod:`bogie_bringup.frame_life`)."""
+    """Per bogie of an ``--all-points`` ledger: its frame VTU ``frame_<bogie>.vtu``, the
+    picture of its frame's remaining life ``frame_<bogie>.png`` and the points the live
+    hotspots missed (:mod:`bogie_bringup.frame_life`; the table's mesh read once)."""
     import numpy as np
+
+    from bogie_stress.table_mesh import table_mesh
 
     from ..frame_life import frame_outputs
     from .ledger import file_name
@@ -118,12 +123,15 @@ def print_frames(rows: list[dict], table, hotspot_table, directory: Path) -> Non
     units: dict[str, list[dict]] = {}
     for row in rows:
         units.setdefault(f"{row['vehicle']}/{row['bogie']}", []).append(row)
+    mesh = table_mesh(table) if units else None
     for unit, unit_rows in sorted(units.items()):
         column = {name: np.array([r[name] for r in unit_rows]) for name in ("d_with_residue", "max_range_pa",
                                                                            "remaining_km")}
+        km = unit_rows[0]["km"]
         print(f"\n{unit}:")
         for line in frame_outputs(directory / f"frame_{file_name(unit)}.vtu", table, hotspot_table,
-                                  column["d_with_residue"], column["max_range_pa"], column["remaining_km"]):
+                                  column["d_with_residue"], column["max_range_pa"], column["remaining_km"], mesh,
+                                  title=f"bogie {unit} after {km:.1f} km"):
             print(f"  {line}")
 
 
