@@ -44,7 +44,7 @@ from scipy import signal
 
 from bogie_common.stream_integrity import BlockId
 from bogie_fatigue import _kernel, damage, mean_stress, sn
-from bogie_fatigue.monitor import FatigueMonitor
+from bogie_fatigue.monitor import FatigueMonitor, Hotspots
 from bogie_fatigue.rainflow import StreamingRainflow
 
 FS_ROUGH_HZ = 1000.0
@@ -136,9 +136,10 @@ def serial_fraction(forces, unit, block, fm, through_monitor):
     (Python, numpy, buffer growth, argument passing: what one thread does while the others
     wait) over all the push's CPU time, and the bound on the speed-up it leaves with 2
     threads, 1 / (s + (1 - s) / 2). ``through_monitor``: through ``FatigueMonitor.accept``,
-    the fatigue node's and ``bogie life``'s path (block checks, sequence, hotspot set)."""
+    the fatigue node's and ``bogie life``'s path (block checks, sequence; the hotspot set is
+    passed as the node passes a block whose names it recognised: the running set itself)."""
     n_hot = unit.shape[1]
-    hotspots = (list(range(n_hot)), [f"p{j}" for j in range(n_hot)], [""] * n_hot)
+    hotspots = Hotspots.of(list(range(n_hot)), [f"p{j}" for j in range(n_hot)], [""] * n_hot)   # as the node
     monitor = FatigueMonitor(fm, threads=1)
     counter = StreamingRainflow(n_hot, model=fm, threads=1)
     cpu, seq = 0.0, 0
