@@ -140,8 +140,9 @@ def _principal_stresses(tensors, out):
 
 #: Points per tile of the superposition kernel. Each loop over a tile has a fixed cost (its
 #: set-up, the vector loop's remainder), paid per sample: 512 points make it small beside the
-#: loop (per point-sample 9.3 ns at 128, 7.8 at 512, 7.5 at 1024 on the built-in frame), while
-#: the tile's unit tensors (6 channels x 3 plane-stress components: 72 kB) and sums stay in L2.
+#: loop (tile_measure per point-sample, built-in frame, under load: 9.3 ns at 128 points, 7.8
+#: at 512, 7.5 at 1024), while the tile's unit tensors (6 channels x 3 plane-stress
+#: components: 72 kB) and sums stay in L2.
 TILE_POINTS = 512
 
 
