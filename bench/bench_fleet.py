@@ -22,9 +22,10 @@ DAMAGING_SN, so equal damages are not equal zeros).  Printed side by side:
   the demo's dynamics node publishes them, of ``--demo-seconds``): decoding, serial
   ``bogie life`` and ``bogie fleet`` on one worker;
 * the whole frame [point-samples/s per core]: every point of the default table (72,448
-  stress points) through the same path on one thread (``read_bag``, as ``bogie life
-  --all-points``), over ``--frame-seconds`` of one bag, per CPU-second (wall clock beside
-  it), after an untimed short bag (a cold numba cache compiles there);
+  stress points) through a fleet task on one thread (``count_bag``: ``read_bag``, as
+  ``bogie life --all-points``), over ``--frame-seconds`` of one bag, per CPU-second (wall
+  clock beside it), after an untimed short bag (a cold numba cache compiles there), and the
+  CPU time a bogie's tree adds per bag (the count pickled, unpickled and combined);
 * the ledger against a serial one-pass count of each bogie's whole history (one
   StreamingRainflow over its bags in time order): cycles and max range exact, damage to
   1e-12 relative;
@@ -232,30 +233,39 @@ def compare(result, units, table, model) -> tuple[bool, float]:
     return exact, worst
 
 
-def whole_frame(bag: Path, config: Path, seconds: float) -> tuple[int, float, float, float]:
-    """(points, point-samples/s per CPU-second, the same per wall-clock second, peak RSS MB of
-    this process) of every point of the default table over ``seconds`` of synthetic forces
-    read from a bag beside ``bag``, on one thread, as ``bogie life --all-points`` reads it
-    (``read_bag``). A first short bag is read untimed: with a cold numba cache the kernels
-    compile then (seconds), which is not the speed of the path."""
+def whole_frame(bag: Path, config: Path, seconds: float) -> tuple:
+    """(points, point-samples/s per CPU-second, the same per wall-clock second, CPU s of one
+    join's transfer and combine, MB moved, peak RSS MB of this process) of every point of the
+    default table over ``seconds`` of synthetic forces in a bag beside ``bag``, on one thread,
+    through a fleet task (``count_bag``: ``read_bag`` as ``bogie life --all-points`` reads it,
+    the counter a SegmentRainflow). A first short bag is counted untimed (with a cold numba
+    cache the kernels compile then, seconds); then what a tree reduction adds per bag: the
+    count pickled and unpickled (a worker's result moved) and joined to the short one's."""
+    import pickle
     import resource
+
+    from bogie_bringup.fleet.inputs import Listed, identify
+    from bogie_bringup.fleet.work import count_bag, join
 
     path, _points, _measure = stress_source(default_config(), all_points=True)
     table = UnitStressTable.load(path)
-    rates = []
+    monitor = fatigue_monitor(config)
+    monitor.threads = 1
+    counts, rates = [], []
     for name, length in (("whole_frame_warm", min(seconds, 0.2)), ("whole_frame", seconds)):
         cut = bag.parent / name
-        part = synthetic.forces(int(round(length / DT_S)), DT_S, seed=0)
-        synthetic.write_bag(cut, part, DT_S, block_size=BLOCK, start_ns=T0_NS)
-        monitor = fatigue_monitor(config)
-        monitor.threads = 1
-        stage = StressSetup(path).stage(threads=1)
+        synthetic.write_bag(cut, synthetic.forces(int(round(length / DT_S)), DT_S, seed=0), DT_S, block_size=BLOCK,
+                            start_ns=T0_NS)
         started, cpu = time.perf_counter(), time.process_time()
-        read_bag(str(cut), monitor, stage)
+        counts.append(count_bag(identify(Listed(str(cut))), StressSetup(path), monitor))
         wall, cpu = time.perf_counter() - started, time.process_time() - cpu
-        samples = round(monitor.elapsed_s / DT_S)
+        samples = round(counts[-1].elapsed_s / DT_S)
         rates = [table.n_points * samples / cpu, table.n_points * samples / wall]
-    return table.n_points, *rates, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    cpu = time.process_time()
+    blob = pickle.dumps(counts[1], protocol=pickle.HIGHEST_PROTOCOL)
+    join(counts[0], pickle.loads(blob))
+    return (table.n_points, *rates, time.process_time() - cpu, len(blob) / 1e6,
+            resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024)
 
 
 def demo_bag(args, root: Path) -> tuple[Path, str]:
@@ -345,11 +355,12 @@ def main() -> None:
               f"{demo_rss[0]:.0f} MB counting the {demo_mb:.0f} MB demo bag: blocks are streamed (one chunk of the "
               f"file, at most {BATCH_VALUES * 8 / 2 ** 20:.0f} MB of stress per batch), never a whole bag", flush=True)
 
-        points, rate, wall_rate, rss = whole_frame(every_bag[0], config, frame_seconds)
+        points, rate, wall_rate, join_s, moved_mb, rss = whole_frame(every_bag[0], config, frame_seconds)
         print(f"whole frame, {points} points x {frame_seconds:g} s, 1 thread: {rate:.3g} point-samples/s per "
               f"CPU-second ({wall_rate:.3g} per wall-clock second)   "
               f"{verdict(rate, TARGETS['point_samples_s'], 'whole frame [point-samples/s per core]')}   "
-              f"peak RSS {rss:.0f} MB   {load()}", flush=True)
+              f"peak RSS {rss:.0f} MB; per bag of a bogie's tree, the count moved ({moved_mb:.1f} MB pickled) and "
+              f"joined: {join_s:.2f} CPU s   {load()}", flush=True)
     print(f"\ntargets ({load()}; figures taken under load are low):")
     print("\n".join(SUMMARY))
 

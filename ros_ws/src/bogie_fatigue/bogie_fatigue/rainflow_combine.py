@@ -134,11 +134,10 @@ class SegmentRainflow(StreamingRainflow):
     def _take_closures(self, shard, n):
         """Full cycles as the base class does; start-point half cycles to the head (per
         shard of channels: the shards' threads touch disjoint channels)."""
+        if _raise_full_max(self._fullmax, shard.clo_ch, shard.clo_r, shard.clo_w, n) == n:    # no half cycle
+            return super()._take_closures(shard, n)
         half = np.flatnonzero(shard.clo_w[:n] == _HALF)
         full = np.flatnonzero(shard.clo_w[:n] != _HALF)
-        np.maximum.at(self._fullmax, shard.clo_ch[full], shard.clo_r[full])
-        if half.size == 0:
-            return super()._take_closures(shard, n)
         ch = shard.clo_ch[half]
         for c, s in zip(ch.tolist(), shard.clo_s[half].tolist()):
             self._head_v[c].append(s)
@@ -238,6 +237,19 @@ def _check_operands(a, b):
         raise ValueError("combine: a counts a repeating history (residue='repeated'); nothing can follow it")
     if a.record_cycles and not b.record_cycles:
         raise ValueError("combine: a records cycles, b does not")
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _raise_full_max(fullmax, clo_ch, clo_r, clo_w, n):
+    """Raise each channel's largest full-cycle range by the full cycles among the first ``n``
+    closures; returns how many are full (``np.maximum.at`` cost ~5x more, per closure)."""
+    n_full = 0
+    for k in range(n):
+        if clo_w[k] != _HALF:
+            c = clo_ch[k]
+            fullmax[c] = max(fullmax[c], clo_r[k])
+            n_full += 1
+    return n_full
 
 
 def _neumaier_add(s, comp, s2, comp2):
