@@ -79,6 +79,15 @@ def track_forces(n_samples: int) -> np.ndarray:
     return np.hstack(sides)
 
 
+def timed(cpu_s: dict, key: str, call, *args):
+    """``call(*args)``, its CPU time added to ``cpu_s[key]``."""
+    started = time.process_time()
+    try:
+        return call(*args)
+    finally:
+        cpu_s[key] += time.process_time() - started
+
+
 class TimedRainflow(StreamingRainflow):
     """The counter, with the CPU time of its stress sources' scans (superposition, measure
     and reversal scan, :class:`TimedSource`) and of its counting passes (the counting loop
@@ -89,11 +98,7 @@ class TimedRainflow(StreamingRainflow):
         self.cpu_s = {"scan": 0.0, "count": 0.0}
 
     def _count(self, *args):
-        started = time.process_time()
-        try:
-            return super()._count(*args)
-        finally:
-            self.cpu_s["count"] += time.process_time() - started
+        return timed(self.cpu_s, "count", super()._count, *args)
 
 
 class TimedSource(SuperposedStress):
@@ -104,11 +109,7 @@ class TimedSource(SuperposedStress):
         self.cpu_s = cpu_s
 
     def scan(self, *args):
-        started = time.process_time()
-        try:
-            return super().scan(*args)
-        finally:
-            self.cpu_s["scan"] += time.process_time() - started
+        return timed(self.cpu_s, "scan", super().scan, *args)
 
 
 def count(table, forces, fused: bool, dtype=np.float64):
