@@ -29,6 +29,8 @@ DAMAGING_SN, so equal damages are not equal zeros).  Printed side by side:
 * the ledger against a serial one-pass count of each bogie's whole history (one
   StreamingRainflow over its bags in time order): cycles and max range exact, damage to
   1e-12 relative;
+* one bag's count task in a worker (CPU of its thread and of the worker process) against the
+  serial path on the same bag (a fleet bag and the demo's bag): what the cluster adds to a task;
 * the peak RSS of each worker process, for the fleet's bags and for the demo's bag (bags
   are streamed: one chunk and one batch of blocks at a time, so it is bounded by the
   table, the counter state and the batch, not by the bag's size);
@@ -204,6 +206,33 @@ def _cpu_s() -> float:
     return time.process_time()
 
 
+def _task_cpu(identity, setup: StressSetup, monitor) -> tuple[float, float]:
+    """(CPU s of the task's thread, of the whole worker process) of one bag's count task."""
+    from bogie_bringup.fleet.work import count_bag
+
+    thread, process = time.thread_time(), time.process_time()
+    count_bag(identity, setup, monitor)
+    return time.thread_time() - thread, time.process_time() - process
+
+
+def task_against_serial(bags: dict, config: Path, setup: StressSetup, monitor) -> None:
+    """Print, per bag of ``bags`` (name -> bag), the CPU time of its count task in a worker of
+    a one-worker cluster (the task's thread, and the worker process: its event loop too)
+    against the serial bogie life path's on the same bag in this process; best of 3 each."""
+    from bogie_bringup.fleet.inputs import Listed, identify
+
+    with make_cluster(1) as client:
+        prepare_workers(client, setup, monitor)
+        for name, bag in bags.items():
+            identity = identify(Listed(str(bag)))
+            runs = [client.submit(_task_cpu, identity, setup, monitor, pure=False).result() for _ in range(4)][1:]
+            thread, process = min(r[0] for r in runs), min(r[1] for r in runs)
+            serial = min(serial_life([bag], config)[2] for _ in range(3))
+            print(f"one bag's task, {name}: {thread:.3f} CPU s on the task's thread, {process:.3f} in the worker "
+                  f"process, against {serial:.3f} on the serial bogie life path: {process / serial:.2f}x   "
+                  f"{load()}", flush=True)
+
+
 def _warm_up(setup: StressSetup, monitor, bag: str) -> None:
     """One bag counted in a worker before the clock starts (modules, table, compiled kernels)."""
     from bogie_bringup.fleet.inputs import Listed, identify
@@ -341,6 +370,7 @@ def main() -> None:
         for workers in (1, 2):
             result, walls[workers], rss = fleet_lines("synthetic fleet", workers, [str(root / "bags")], setup, monitor,
                                                       signal_s, str(every_bag[0]))
+        task_against_serial({"synthetic fleet": every_bag[0], "demo bag": demo}, config, setup, monitor)
         speedup = walls[1] / walls[2]
         print(f"1 -> 2 workers: {speedup:.2f}x   {verdict(speedup, TARGETS['speedup'], '1 -> 2 workers [speed-up]')}")
         exact, worst = compare(result, units, table, monitor.model)
