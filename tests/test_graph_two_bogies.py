@@ -17,14 +17,20 @@ from bogie_recording import read_messages  # noqa: E402
 BOGIES = ("leading", "trailing")
 
 
+def _both_bogies(tmp_path, make_config, bag_name: str, pattern: str):
+    """A parameter file recording ``pattern`` and /diagnostics to bag ``bag_name``, and the
+    checkpoint path to give the fatigue nodes (in an empty folder of its own)."""
+    recorder = {"output_dir": str(tmp_path / "bags"), "bag_name": bag_name, "topics": ["/diagnostics"],
+                "pattern": pattern}
+    checkpoint = tmp_path / "state" / "fatigue.ckpt"
+    checkpoint.parent.mkdir()
+    return make_config(tmp_path / "both.yaml", recorder=recorder), checkpoint
+
+
 @pytest.mark.slow
 def test_each_chain_gives_the_damage_of_a_single_bogie_run(ros_domain_id, tmp_path, make_config, assert_same_damage,
                                                            capsys):
-    recorder = {"output_dir": str(tmp_path / "bags"), "bag_name": "both", "topics": ["/diagnostics"],
-                "pattern": ".*/bogie/(forces|fatigue_state)"}
-    config = make_config(tmp_path / "both.yaml", recorder=recorder)
-    checkpoint = tmp_path / "state" / "fatigue.ckpt"
-    checkpoint.parent.mkdir()
+    config, checkpoint = _both_bogies(tmp_path, make_config, "both", ".*/bogie/(forces|fatigue_state)")
     both = run_graph_states(config, domain_id=ros_domain_id, quiet=True, timeout_s=600, bogies=BOGIES,
                             overrides={"fatigue_node": {"checkpoint.path": str(checkpoint)}})
     assert list(both) == list(BOGIES)
@@ -55,11 +61,7 @@ def test_both_chains_across_processes_give_the_damage_of_one_process(ros_domain_
     flow gate over both chains. Same end as in one process: every block of both bogies accepted
     and recorded, each bogie's checkpoint written, and each chain's damage that of the one-process
     graph (whose chains are checked against single-bogie runs above)."""
-    recorder = {"output_dir": str(tmp_path / "bags"), "bag_name": "separate", "topics": ["/diagnostics"],
-                "pattern": ".*/bogie/(forces|stress)"}
-    config = make_config(tmp_path / "both.yaml", recorder=recorder)
-    checkpoint = tmp_path / "state" / "fatigue.ckpt"
-    checkpoint.parent.mkdir()
+    config, checkpoint = _both_bogies(tmp_path, make_config, "separate", ".*/bogie/(forces|stress)")
     separate = run_graph_states(config, domain_id=ros_domain_id, quiet=True, timeout_s=600, bogies=BOGIES,
                                 processes=True, overrides={"fatigue_node": {"checkpoint.path": str(checkpoint)}})
     assert sorted(p.name for p in checkpoint.parent.iterdir()) == ["fatigue.leading.ckpt", "fatigue.trailing.ckpt"]

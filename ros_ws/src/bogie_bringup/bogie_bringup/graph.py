@@ -8,8 +8,8 @@ rclpy Context initialised with ``--params-file`` (so each node reads its own
 section, exactly as its console entry point would with ``--ros-args
 --params-file``) and spun by one executor.
 
-The executor is a SingleThreadedExecutor, or a MultiThreadedExecutor on request (see
-EXECUTORS for why the single-threaded one is the default). A finite run is over when the
+The executor is rclpy's EventsExecutor, or its SingleThreadedExecutor or
+MultiThreadedExecutor on request (see the comment on executors below for why). A finite run is over when the
 source (dynamics or replay) reports ``finished`` and every block it published has been
 received along the damage path (source -> stress_node -> fatigue_node; the nodes'
 counters, see docs/conventions.md), so nothing is cut off at the end. The source is held

@@ -6,7 +6,8 @@ from PROCESSES_FROM_CORES cores on, one process below. bench/bench_graph.py meas
 (README, "One process or one per node"): across processes the graph scales with the cores
 and the dashboard answers while the graph runs as fast as possible; in one process it does
 not scale (the GIL) and the dashboard waits on the graph; on one core, one process saves
-the serialisation between the nodes.
+the node processes' own overhead (their spinning, counters and transport: about half the
+CPU per block).
 
 ``--bogies leading,trailing``: both bogies of the half vehicle from one simulation, a chain
 each in its namespace (graph.py; across processes a stress and a fatigue process per bogie),
