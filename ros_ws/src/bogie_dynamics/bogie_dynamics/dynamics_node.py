@@ -12,7 +12,9 @@ trailing/bogie/forces), block_size (samples per message, default 1000 = 0.1 s), 
 wait_for_subscribers (start only once this many subscribers of /bogie/forces are matched, so
 a finite run across processes loses no first block). The model runs incrementally, one
 block per tick. Every block carries the node's name as ``source_name`` and this start's
-``run_id`` (a UUID), sequence from 0 (docs/conventions.md, "Stream identity").
+``run_id`` (a UUID), sequence from 0 (docs/conventions.md, "Stream identity"). The model's
+kernels are compiled (or loaded from numba's cache) at start (``simulator.warm_up``), so the
+first block's callback waits for no compiler.
 """
 from __future__ import annotations
 
@@ -38,6 +40,7 @@ from bogie_msgs.msg import ForceBlock as ForceBlockMsg
 from .errors import DynamicsInputError
 from .force_source import SimulatedForceSource, parse_irregularities
 from .ros_blocks import ASAP_BLOCKS_PER_TICK, ASAP_TICK_S, finish, stamp, to_contact_msg, to_msg
+from .simulator import warm_up
 
 
 class DynamicsNode(Node):
@@ -96,6 +99,10 @@ class DynamicsNode(Node):
         period = self.block_size * self.source.dt if pacing == "wall_clock" else ASAP_TICK_S
         self._blocks_per_tick = 1 if pacing == "wall_clock" else ASAP_BLOCKS_PER_TICK
         self.timer = steady_timer(self, period, self._tick)
+        warm_s = warm_up()   # the kernels compiled (or loaded from numba's cache) before spinning
+        solver = self.source.left.config.solver
+        self.get_logger().info(f"{solver.modes} rail modes on {solver.sleepers} sleepers, dt {solver.time_step_s:g} s; "
+                               f"kernels ready in {warm_s:.2f} s")
 
     def _remaining_steps(self) -> int:
         if self.duration_s <= 0:

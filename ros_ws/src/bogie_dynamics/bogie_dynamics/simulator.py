@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import time
 from typing import Iterable, Sequence
 
 import numpy as np
@@ -339,6 +340,18 @@ class Simulator:
         else:
             e += 0.4 * c.hertz_coefficient_n_m1_5 * np.sum(np.maximum(d, 0) ** 2.5)
         return float(e)
+
+
+def warm_up() -> float:
+    """Compile, or load from numba's cache, every kernel a Simulator runs (its set-up, the steps,
+    the window moves: ``run_chunk`` compiles with all it calls) on a throwaway run of the
+    default model; the argument types, not the sizes, decide what numba compiles, so any
+    model's simulator then starts without the compiler. A node calls it before spinning, so
+    that its first block's callback does not sit in the compiler for tens of seconds on a cold
+    machine. Returns the seconds it took."""
+    started = time.perf_counter()
+    Simulator(None, 20.0).advance(1)
+    return time.perf_counter() - started
 
 
 def simulate(config: ModelConfig | str | None = None, duration: float = 1.0, speed: float = 20.0,
