@@ -1,12 +1,16 @@
 """Benchmark of the vehicle-track model (bogie_dynamics): cost per step and real-time factor on
 one core at the default (Table 8.2: 186 rail modes with the static correction of the modes left
-out, 62 sleepers, dt = 1e-4 s) against the issue-17 target of 20x real time (<= 5 us/step),
-side by side with the code before the speed work (``--before``, default the main commit
-776067a: 300 modes + correction on 100 sleepers, 13.61 us/step on the idle machine), both
-codes on both discretisations, timed in turns in one run; then the scaling of today's code with
-modes and sleepers, a ratio against a dense implicit Newmark step (scipy LU back-substitution
-of the full system with the 4 contact columns, the cost a straightforward implementation pays
-per step), and memory over a 600 s simulated run (RSS from /proc and tracemalloc peak).
+out, 62 sleepers, dt = 1e-4 s) against the issue-17 target of 20x real time (<= 5 us/step; aim
+<= 4.4 us/step, the 15 % margin a shared VM's per-core speed swings need), and the issue's
+convergence criteria for that default (sleeper-passing amplitude within 2 % and P1 of the thesis
+indentation within 0.5 % of 800 modes on 100 sleepers: met / NOT met); side by side with the
+code before the speed work (``--before``, default the main commits 776067a: 300 modes +
+correction on 100 sleepers, 13.61 us/step on the idle machine; and d8942ca, before the second
+round: today's discretisation, 5.15 us/step), every code on every code's default
+discretisation, timed in turns in one run; then the scaling of today's code with modes and
+sleepers, a ratio against a dense implicit Newmark step (scipy LU back-substitution of the full
+system with the 4 contact columns, the cost a straightforward implementation pays per step),
+and memory over a 600 s simulated run (RSS from /proc and tracemalloc peak).
 
     .venv/bin/python bench/bench_dynamics.py            # full (a few minutes)
     .venv/bin/python bench/bench_dynamics.py --quick    # 60 s memory run, fewer sizes and turns
@@ -54,14 +58,15 @@ def rss_mib() -> float:
 
 
 TARGET_REAL_TIME = 20.0   # issue 17: the converged default at >= 20x real time on one core
-BEFORE_COMMIT = "776067a"  # main before issue 17 item 3's speed work
-OLD_DEFAULT = {"modes": 300, "sleepers": 100, "static_correction": True}   # the default at BEFORE_COMMIT
+AIM_MARGIN = 1.15         # per-core speed on the shared VM swings up to 1.4x: aim 15 % below the target
+BEFORE_COMMITS = ("776067a", "d8942ca")   # main before issue 17 item 3's speed work; before its second round
+REFERENCE = {"modes": 800, "sleepers": 100, "static_correction": False}     # the converged reference
 
 
 def load_before(commit: str):
     """bogie_dynamics as it was at ``commit`` (``git archive`` into a temporary directory),
-    imported beside today's as ``bogie_dynamics_before`` (its own module names, so that numba's
-    compiled functions of the two codes cannot stand in for one another); returns (package,
+    imported beside today's as ``bogie_dynamics_<commit>`` (its own module names, so that numba's
+    compiled functions of the codes cannot stand in for one another); returns (package,
     RandomProfile) or (None, reason)."""
     try:
         tar = subprocess.run(["git", "-C", str(REPO), "archive", commit, f"{PACKAGE}/bogie_dynamics"],
@@ -71,60 +76,98 @@ def load_before(commit: str):
     root = Path(tempfile.mkdtemp(prefix="bench_dynamics_before_"))
     with tarfile.open(fileobj=io.BytesIO(tar)) as archive:
         archive.extractall(root, filter="data")
-    (root / PACKAGE / "bogie_dynamics").rename(root / "bogie_dynamics_before")
+    name = f"bogie_dynamics_{commit}"
+    (root / PACKAGE / "bogie_dynamics").rename(root / name)
     sys.path.insert(0, str(root))
-    before = importlib.import_module("bogie_dynamics_before")
-    return before, importlib.import_module("bogie_dynamics_before.track_psd").RandomProfile
+    before = importlib.import_module(name)
+    return before, importlib.import_module(f"{name}.track_psd").RandomProfile
 
 
-def time_in_turns(sims, steps: int, turns: int) -> list[float]:
-    """CPU seconds per step of each simulator, best of ``turns`` rounds that run every
-    simulator in turn (so that a slow spell of a shared machine hits them all alike)."""
+def time_in_turns(sims, steps: int, turns: int) -> np.ndarray:
+    """CPU seconds per step, (turns, simulators): ``turns`` rounds that run every simulator in
+    turn, the order reversed every other round (so that a slow spell of a shared machine hits
+    them all alike)."""
     for sim in sims:
         sim.advance(200)  # compile / warm up
-    best = [float("inf")] * len(sims)
-    for _ in range(turns):
-        for i, sim in enumerate(sims):
+    per = np.empty((turns, len(sims)))
+    for k in range(turns):
+        for i in (range(len(sims)) if k % 2 == 0 else reversed(range(len(sims)))):
             t = time.process_time()
-            sim.advance(steps)
-            best[i] = min(best[i], (time.process_time() - t) / steps)
-    return best
+            sims[i].advance(steps)
+            per[k, i] = (time.process_time() - t) / steps
+    return per
 
 
-def before_and_after(commit: str, steps: int, turns: int) -> None:
-    """Today's code and the code at ``commit`` on today's default and on the old one."""
-    before, profile = load_before(commit)
+def before_and_after(commits, steps: int, turns: int) -> None:
+    """Today's code and the code at each of ``commits``, each on every code's default."""
     today_default = bd.default_config().solver
-    new = {"modes": today_default.modes, "sleepers": today_default.sleepers,
-           "static_correction": today_default.static_correction}
-    rows = []
-    for code, package, rp in (("before", before, profile), ("today", bd, RandomProfile)):
+    codes = []
+    for commit in commits:
+        package, profile = load_before(commit)
         if package is None:
-            continue
-        for label, solver in (("300 modes + correction, 100 sleepers", OLD_DEFAULT),
-                              (f"{new['modes']} modes + correction, {new['sleepers']} sleepers", new)):
+            print(f"(code at {commit} left out: {profile})")
+        else:
+            codes.append((commit, package, profile))
+    codes.append(("today", bd, RandomProfile))
+    own = [{name: getattr(package.default_config().solver, name) for name in ("modes", "sleepers", "static_correction")}
+           for _, package, _ in codes]                      # each code's own default discretisation
+    defaults = [d for i, d in enumerate(own) if d not in own[:i]]
+    rows = []
+    for (code, package, rp), its_own in zip(codes, own):
+        for solver in defaults:
             cfg = package.default_config().replace(solver=solver)
-            rows.append((code, label, package.Simulator(cfg, SPEED, [rp("fra5", seed=1)]), solver))
-    per = time_in_turns([r[2] for r in rows], steps, turns)
+            label = (f"{solver['modes']} modes{' + correction' if solver['static_correction'] else ''}, "
+                     f"{solver['sleepers']} sleepers")
+            rows.append((code, label, package.Simulator(cfg, SPEED, [rp("fra5", seed=1)]), solver == its_own))
+    turn_times = time_in_turns([r[2] for r in rows], steps, turns)
+    per = turn_times.min(axis=0)
     dt = today_default.time_step_s
-    print(f"before (code at {commit}) and today, in turns: best of {turns} x {steps} steps each")
-    if before is None:
-        print(f"(before left out: {profile})")
+    print(f"codes at {', '.join(commits)} and today, in turns: best of {turns} x {steps} steps each")
+    print("(the ratios per round, below the table, are the figure to trust under load)")
     print()
-    print("| code | discretisation | us/step | real-time factor | speed-up vs before's default | Newton its/step |")
+    print("| code | discretisation | us/step | real-time factor | speed-up vs the first code's default "
+          "| Newton its/step |")
     print("|---|---|---:|---:|---:|---:|")
-    ref = per[0] if before is not None else float("nan")
-    for (code, label, sim, solver), t in zip(rows, per):
+    ref = next(t for (_, _, _, own), t in zip(rows, per) if own)
+    for (code, label, sim, own), t in zip(rows, per):
         its = sim.stats[3] / sim.steps if sim.stats.size > 3 else float("nan")
-        tag = " (its default)" if (code == "before") == (solver is OLD_DEFAULT) else ""
-        print(f"| {code} | {label}{tag} | {t * 1e6:.2f} | {dt / t:.1f} | {ref / t:.2f} | "
+        print(f"| {code} | {label}{' (its default)' if own else ''} | {t * 1e6:.2f} | {dt / t:.1f} | {ref / t:.2f} | "
               f"{'' if its != its else f'{its:.2f}'} |")
     t = per[-1]
     verdict = "met" if dt / t >= TARGET_REAL_TIME else "NOT met"
+    aim = dt / (TARGET_REAL_TIME * AIM_MARGIN)
+    load = os.getloadavg()[0]
     print()
     print(f"default: {t * 1e6:.2f} us/step = {dt / t:.1f}x real time; target >= {TARGET_REAL_TIME:.0f}x "
-          f"(<= {dt / TARGET_REAL_TIME * 1e6:.1f} us/step): {verdict} "
-          f"(load average {os.getloadavg()[0]:.2f}{'' if os.getloadavg()[0] < 0.5 else ': a loaded machine'})")
+          f"(<= {dt / TARGET_REAL_TIME * 1e6:.1f} us/step): {verdict}; aim with a 15 % margin <= {aim * 1e6:.2f} "
+          f"us/step: {'met' if t <= aim else 'NOT met'} "
+          f"(load average {load:.2f}{'' if load < 0.5 else ': a loaded machine'})")
+    for i, ((code, _, _, own), tc) in enumerate(zip(rows, per)):
+        if own and code != "today":
+            paired = turn_times[:, i] / turn_times[:, -1]   # the ratio within each round: robust to load
+            q1, median, q3 = np.percentile(paired, [25, 50, 75])
+            print(f"today's default against the default of the code at {code}: {tc / t:.2f}x faster per step "
+                  f"(best of the turns); per round: median {median:.2f}x, quartiles {q1:.2f}-{q3:.2f}")
+    print()
+
+
+def convergence() -> None:
+    """The issue-17 criteria for the default: sleeper-passing amplitude within 2 % and P1 of the
+    thesis indentation at 50 / 60 / 80 km/h within 0.5 % of 800 plain modes on 100 sleepers."""
+    from bogie_dynamics import validation as val
+
+    sp, sp_ref = val.sleeper_passing_amplitude_n(), val.sleeper_passing_amplitude_n(**REFERENCE)
+    rows = [("sleeper passing at 25 m/s [N]", sp, sp_ref, 0.02)]
+    rows += [(f"P1 at {kmh} km/h [kN]", val.thesis_scenario(kmh)["p1_n"] / 1e3,
+              val.thesis_scenario(kmh, **REFERENCE)["p1_n"] / 1e3, 0.005) for kmh in (50, 60, 80)]
+    print("convergence of the default against 800 modes on 100 sleepers (issue 17)")
+    print()
+    print("| quantity | default | 800 modes | error | criterion | |")
+    print("|---|---:|---:|---:|---:|---|")
+    for name, value, ref, bound in rows:
+        err = value / ref - 1
+        print(f"| {name} | {value:.2f} | {ref:.2f} | {100 * err:+.2f} % | {100 * bound:.1f} % | "
+              f"{'met' if abs(err) <= bound else 'NOT met'} |")
     print()
 
 
@@ -182,11 +225,12 @@ def memory_run(sim_seconds: float) -> list[tuple[float, float, float]]:
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="60 s memory run, fewer sizes and turns")
-    parser.add_argument("--before", default=BEFORE_COMMIT, help="git commit of the code to compare with")
+    parser.add_argument("--before", nargs="*", default=list(BEFORE_COMMITS),
+                        help="git commits of the codes to compare with (each with its own default)")
     args = parser.parse_args()
     if hasattr(os, "sched_setaffinity"):
         os.sched_setaffinity(0, {sorted(os.sched_getaffinity(0))[0]})
-    steps, repeats, turns = (5000, 3, 10) if args.quick else (20000, 5, 30)
+    steps, repeats, turns = (5000, 3, 30) if args.quick else (20000, 5, 60)
     base = bd.default_config()
     dt = base.solver.time_step_s
 
@@ -195,6 +239,7 @@ def main() -> int:
     print(f"load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores (shared machine: noisy figures)")
     print()
     before_and_after(args.before, 2000, turns)
+    convergence()
     print(f"today's code, scaling (best of {repeats} x {steps} steps)")
     print()
     print("| modes | static correction | sleepers | us/step | real-time factor | dense LU step [us] "

@@ -4,7 +4,10 @@ The fixtures built on them (``ros_context``, ``ros_domain_id``) are in
 :mod:`bogie_common.pytest_plugin`.
 """
 import itertools
+import json
 import os
+import subprocess
+import sys
 import time
 
 # Fast DDS accepts domain ids 0..232; keep clear of 0 (the default a user's live
@@ -42,3 +45,13 @@ def wait_for(condition, timeout_s: float = 15.0, what: str = "a condition"):
             return value
         time.sleep(0.05)
     raise AssertionError(f"timed out after {timeout_s} s waiting for {what}")
+
+
+def run_fresh_interpreter(script: str, *args, timeout_s: float = 600.0):
+    """Run ``script`` in a fresh Python interpreter (``python -c script args...``, this
+    environment) and return the JSON its last line of output prints; AssertionError with its
+    stderr if it fails. For what only a new process shows, such as what numba compiles when."""
+    done = subprocess.run([sys.executable, "-c", script, *map(str, args)], capture_output=True, text=True,
+                          timeout=timeout_s, env=dict(os.environ))
+    assert done.returncode == 0, done.stderr
+    return json.loads(done.stdout.strip().splitlines()[-1])

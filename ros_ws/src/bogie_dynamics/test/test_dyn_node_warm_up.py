@@ -6,10 +6,7 @@ and publishing that block adds none. Without the warm-up (the library's Simulato
 first ``advance`` is where ``run_chunk`` gets its signature (so the counter is shown to see a
 compilation).
 """
-import json
-import os
-import subprocess
-import sys
+from bogie_common.testing import run_fresh_interpreter
 
 SCRIPT = r"""
 import json, sys
@@ -43,19 +40,12 @@ print(json.dumps(out))
 """
 
 
-def run(mode, domain_id):
-    done = subprocess.run([sys.executable, "-c", SCRIPT, mode, str(domain_id)], capture_output=True, text=True,
-                          timeout=600, env=dict(os.environ))
-    assert done.returncode == 0, done.stderr
-    return json.loads(done.stdout.strip().splitlines()[-1])
-
-
 def test_first_block_compiles_nothing_after_the_start(ros_domain_id):
-    node = run("node", ros_domain_id)
+    node = run_fresh_interpreter(SCRIPT, "node", ros_domain_id)
     assert not any(node["fresh"].values())                       # a fresh process: nothing compiled
     assert node["started"]["run_chunk"] >= 1, node["started"]   # (its callees come with it from the cache)
     assert node["after_first_block"] == node["started"] and node["published"] == 1
-    library = run("library", ros_domain_id)                     # without the warm-up the first block
-    assert not any(library["fresh"].values())                    # is where the step kernel compiles
+    library = run_fresh_interpreter(SCRIPT, "library", ros_domain_id)   # without the warm-up the first
+    assert not any(library["fresh"].values())                           # block is where the step kernel compiles
     assert library["started"]["run_chunk"] == 0
     assert library["after_first_block"]["run_chunk"] >= 1

@@ -6,10 +6,7 @@ and building that state adds none: the first callback waits for no compiler. Wit
 warm-up the first block's callback is where the signatures appear (checked too, on the
 library's stream, so the counter is shown to see a compilation).
 """
-import json
-import os
-import subprocess
-import sys
+from bogie_common.testing import run_fresh_interpreter
 
 SCRIPT = r"""
 import json, sys
@@ -58,20 +55,13 @@ print(json.dumps(out))
 """
 
 
-def run(mode, domain_id):
-    done = subprocess.run([sys.executable, "-c", SCRIPT, mode, str(domain_id)], capture_output=True, text=True,
-                          timeout=600, env=dict(os.environ))
-    assert done.returncode == 0, done.stderr
-    return json.loads(done.stdout.strip().splitlines()[-1])
-
-
 def test_first_block_compiles_nothing_after_the_start(ros_domain_id):
-    node = run("node", ros_domain_id)
+    node = run_fresh_interpreter(SCRIPT, "node", ros_domain_id)
     assert not any(node["fresh"].values())                       # a fresh process: nothing compiled
     # the kernels a push and the state call
     used = {"scan_reversals", "serve_events", "residue_damage_from_seen", "residue_max_range"}
     assert all(node["started"][k] >= 1 for k in used), node["started"]
     assert node["after_first_block"] == node["started"] and node["accepted"] == 1
-    library = run("library", ros_domain_id)                     # without the warm-up the first block
-    assert not any(library["fresh"].values())                    # is where the kernels compile
+    library = run_fresh_interpreter(SCRIPT, "library", ros_domain_id)   # without the warm-up the first
+    assert not any(library["fresh"].values())                           # block is where the kernels compile
     assert all(library["after_first_block"][k] >= 1 for k in used)
