@@ -242,6 +242,12 @@ def _warm_up(setup: StressSetup, monitor, bag: str) -> None:
 
 
 def _peak_rss_mb() -> float:
+    """The worker's own peak RSS: VmHWM of /proc/self/status, which starts afresh at exec.
+    (getrusage's ru_maxrss survives exec on Linux: a spawned worker reported the RSS its
+    parent had when it forked, the benchmark's own, 684 MB after the full fleet's bags.)"""
+    for line in Path("/proc/self/status").read_text().splitlines():
+        if line.startswith("VmHWM:"):
+            return int(line.split()[1]) / 1024.0
     import resource
 
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
