@@ -2,7 +2,8 @@
 
 ``run_node(NodeClass, "name")`` builds the node and spins it with a single-threaded executor
 (rclpy's SingleThreadedExecutor, or its EventsExecutor: ``make_executor``) until SIGINT /
-SIGTERM (rclpy's own handlers shut the context down) or, for a finite source (a node whose
+SIGTERM (rclpy's own handlers shut the context down; a first SIGINT ends the node between
+callbacks, not inside one: :func:`interrupt_between_callbacks`) or, for a finite source (a node whose
 ``finished`` attribute becomes true), until it has finished and its reliable subscribers
 have acknowledged the last messages. The node's ``destroy_node`` does its own shutdown
 work (a checkpoint, a bag's summary) and always runs. The ``--params-file`` files and
@@ -21,7 +22,9 @@ source spinning until a signal ends the process.
 from __future__ import annotations
 
 import os
+import signal
 import sys
+import threading
 
 import rclpy
 from rclpy.duration import Duration
@@ -76,6 +79,29 @@ def localhost_discovery_by_default() -> str:
     return os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
 
 
+def interrupt_between_callbacks():
+    """Make a first SIGINT stop the node between callbacks; returns the handler it replaced.
+
+    rclpy's SIGINT handler (installed by ``rclpy.init``) shuts the contexts down and then calls
+    the handler it found, Python's, which by default raises KeyboardInterrupt wherever the main
+    thread is: inside a callback too, between the fatigue monitor's rainflow push and its
+    bookkeeping, and the checkpoint ``destroy_node`` then writes would hold half a block.
+    This handler, installed before ``rclpy.init``, does nothing on the first SIGINT (the
+    shutdown rclpy already did ends the spin loop once the callback has returned) and raises
+    KeyboardInterrupt on the second, for a node stuck in a callback. SIGTERM needs nothing:
+    rclpy does not pass it on to Python's default action. Call it from the main thread.
+    """
+    interrupts = 0
+
+    def on_sigint(signum, frame):
+        nonlocal interrupts
+        interrupts += 1
+        if interrupts > 1:
+            raise KeyboardInterrupt
+
+    return signal.signal(signal.SIGINT, on_sigint)
+
+
 def run_node(node_class, name: str, args=None, companion=None, executor: str = "single") -> int:
     """Build ``node_class()``, spin it as described above with an ``executor`` of EXECUTORS;
     returns the exit status."""
@@ -85,6 +111,8 @@ def run_node(node_class, name: str, args=None, companion=None, executor: str = "
         print(f"{name}: error: {' '.join(str(error).split())}", file=sys.stderr)
         return 2
     localhost_discovery_by_default()
+    in_main_thread = threading.current_thread() is threading.main_thread()
+    previous_sigint = interrupt_between_callbacks() if in_main_thread else None
     rclpy.init(args=args)
     node = None
     try:
@@ -115,4 +143,6 @@ def run_node(node_class, name: str, args=None, companion=None, executor: str = "
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
+        if in_main_thread:
+            signal.signal(signal.SIGINT, previous_sigint)
     return 0

@@ -111,3 +111,60 @@ def test_a_bad_parameter_file_is_one_line_before_rclpy_reads_it(own_domain, tmp_
     assert run_node(Declares, "declaring_node", args=["--ros-args", "-p", "rate_hz:=50.0"]) == 2
     assert capsys.readouterr().err == ("declaring_node: error: command line: declaring_node: rate_hz: 50.0 is out "
                                        "of range [0.1, 10]\n")
+
+
+# A node whose one callback runs 1.5 s of Python; SIGINT comes 0.5 s into it. The script
+# prints how many callbacks started and how many returned, as destroy_node saw them (where
+# the fatigue node writes its checkpoint), then how the process ended.
+_INTERRUPTED_CALLBACK = r"""
+import json, os, signal, sys, threading, time
+import rclpy
+from rclpy.node import Node
+from bogie_common.node_main import run_node
+
+seen = {}
+
+class Busy(Node):
+    def __init__(self):
+        super().__init__("busy_node")
+        self.started = self.returned = 0
+        self.create_timer(0.05, self.work)
+
+    def work(self):
+        self.started += 1
+        if self.started == 1:
+            threading.Timer(0.5, os.kill, (os.getpid(), signal.SIGINT)).start()
+        t0 = time.monotonic()
+        while time.monotonic() - t0 < 1.5:
+            pass
+        self.returned += 1
+
+    def destroy_node(self):
+        seen.update(started=self.started, returned=self.returned)
+        super().destroy_node()
+
+if sys.argv[1] == "run_node":
+    status = run_node(Busy, "busy_node", args=[])
+else:   # the control: the same node spun without run_node's SIGINT handling
+    rclpy.init()
+    node = Busy()
+    try:
+        while rclpy.ok():
+            rclpy.spin_once(node, timeout_sec=0.05)
+        status = "shut down"
+    except KeyboardInterrupt:
+        status = "KeyboardInterrupt"
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+print(json.dumps(dict(seen, status=status)))
+"""
+
+
+def test_a_sigint_ends_the_node_between_callbacks_not_inside_one(own_domain):
+    from bogie_common.testing import run_fresh_interpreter
+
+    control = run_fresh_interpreter(_INTERRUPTED_CALLBACK, "control", timeout_s=120)
+    assert control == {"started": 1, "returned": 0, "status": "KeyboardInterrupt"}   # rclpy alone: cut in half
+    ended = run_fresh_interpreter(_INTERRUPTED_CALLBACK, "run_node", timeout_s=120)
+    assert ended == {"started": 1, "returned": 1, "status": 0}
