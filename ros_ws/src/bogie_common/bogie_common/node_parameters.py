@@ -42,16 +42,28 @@ def declare_parameters(node, specs) -> dict:
     """Check the node's given values against ``specs``, declare every spec; returns
     ``{name: value}``."""
     overrides = node._parameter_overrides  # rclpy: --params-file, -p and parameter_overrides
-    given = check_values(node.get_name(), specs, {n: p.value for n, p in overrides.items()})
+    types = {spec.name: spec.type for spec in specs}
+    given = check_values(node.get_name(), specs, {n: _given_value(p, types.get(n, "")) for n, p in overrides.items()})
+    empty = {name for name, value in given.items() if value == []}
     for name, value in given.items():
-        if value != [] and name not in ("use_sim_time",):
+        if name in empty:
+            overrides.pop(name)   # an empty array cannot be an rclpy override: declared empty below
+        elif name not in ("use_sim_time",):
             overrides[name] = Parameter(name, value=value)  # e.g. an int given for a double
     values = {}
     for spec in specs:
         default = spec.default
-        if isinstance(default, (list, tuple)) and not default:
+        if spec.name in empty or isinstance(default, (list, tuple)) and not default:
             default = _ROS_TYPES[spec.type]  # an empty array cannot be declared with a value
         value = node.declare_parameter(spec.name, default, descriptor(spec)).value
         values[spec.name] = list(value) if spec.type.endswith("_array") and value is not None \
             else ([] if spec.type.endswith("_array") else value)
     return values
+
+
+def _given_value(parameter: Parameter, spec_type: str):
+    """A given parameter's value; ``[]`` for an array parameter that came without a type: rcl
+    reads an empty YAML sequence (``topics: []`` in a parameter file) as NOT_SET, None."""
+    if parameter.type_ == Parameter.Type.NOT_SET and spec_type.endswith("_array"):
+        return []
+    return parameter.value

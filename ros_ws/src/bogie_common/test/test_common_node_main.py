@@ -168,3 +168,25 @@ def test_a_sigint_ends_the_node_between_callbacks_not_inside_one(own_domain):
     assert control == {"started": 1, "returned": 0, "status": "KeyboardInterrupt"}   # rclpy alone: cut in half
     ended = run_fresh_interpreter(_INTERRUPTED_CALLBACK, "run_node", timeout_s=120)
     assert ended == {"started": 1, "returned": 1, "status": 0}
+
+
+def test_an_empty_list_in_a_parameter_file_is_an_empty_array(ros_domain_id, tmp_path):
+    """rcl reads ``topics: []`` without a type (NOT_SET, None): the node gets [] for its array
+    parameters, whether their default is empty or not."""
+    from rclpy.context import Context
+
+    from bogie_common.node_parameters import declare_parameters
+
+    specs = (ParameterSpec("topics", [], "names", type="string_array"),
+             ParameterSpec("gains", [1.0, 2.0], "numbers"), ParameterSpec("kept", ["/a"], "names"))
+    params = tmp_path / "empty.yaml"
+    params.write_text("declaring_node:\n  ros__parameters:\n    topics: []\n    gains: []\n")
+    context = Context()
+    rclpy.init(context=context, domain_id=ros_domain_id, args=["--ros-args", "--params-file", str(params)])
+    try:
+        node = Node("declaring_node", context=context)
+        assert node._parameter_overrides["topics"].value is None   # what rcl makes of "[]"
+        assert declare_parameters(node, specs) == {"topics": [], "gains": [], "kept": ["/a"]}
+        node.destroy_node()
+    finally:
+        rclpy.shutdown(context=context)
