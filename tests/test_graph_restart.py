@@ -100,3 +100,70 @@ def test_ten_kills_and_restarts_give_the_damage_of_one_uninterrupted_run(ros_dom
     counters = checkpoint.read(ckpt)[1]["counters"]
     assert counters["blocks_accepted"] == N_BLOCKS, kills
     assert counters["distance_m"] == pytest.approx(reference.distance_m, rel=1e-12)
+
+
+# The one-process graph of `bogie run --one-process`, in a fresh interpreter: a SIGINT comes
+# while the fatigue node's third stress callback runs (0.3 s of Python are left in it, where
+# Python's own KeyboardInterrupt would land). The script prints how many callbacks had started
+# and returned when the node was destroyed (where it writes its checkpoint) and how the run ended.
+_INTERRUPTED_GRAPH = r"""
+import json, os, signal, sys, time
+from pathlib import Path
+from bogie_bringup.run_cli import run_graph
+from bogie_fatigue.fatigue_node import FatigueNode
+
+seen = {"started": 0, "returned": 0}
+on_stress, destroy_node = FatigueNode._on_stress, FatigueNode.destroy_node
+
+def interrupted_on_stress(self, msg):
+    seen["started"] += 1
+    if seen["started"] == 3:
+        os.kill(os.getpid(), signal.SIGINT)
+        t0 = time.monotonic()
+        while time.monotonic() - t0 < 0.3:
+            pass
+    on_stress(self, msg)
+    seen["returned"] += 1
+
+def counted_destroy_node(self):
+    seen["at_destroy"] = [seen["started"], seen["returned"]]
+    destroy_node(self)
+
+FatigueNode._on_stress, FatigueNode.destroy_node = interrupted_on_stress, counted_destroy_node
+try:
+    run_graph(Path(sys.argv[1]), quiet=True, processes=False, timeout_s=120)
+    status = "finished"
+except KeyboardInterrupt:
+    status = "interrupted"
+print(json.dumps({"at_destroy": seen["at_destroy"], "status": status}))
+"""
+
+
+def test_a_sigint_stops_the_one_process_graph_between_callbacks_and_the_resumed_run_counts_once(
+        ros_domain_id, tmp_path, small_table, damaging_sn, monkeypatch):
+    from bogie_common.testing import run_fresh_interpreter
+
+    bag, ckpt = tmp_path / "bag", tmp_path / "state" / "fatigue.ckpt"
+    write_bag(bag)
+    config = tmp_path / "interrupted.yaml"
+    config.write_text(yaml.safe_dump({
+        "replay_node": {"ros__parameters": {"file": str(bag), "rate": 4.0, "wait_for_subscribers": 2}},
+        "stress_node": {"ros__parameters": {"table_path": str(small_table)}},
+        "fatigue_node": {"ros__parameters": {"sn": dict(damaging_sn), "publish_rate_hz": 5.0, "checkpoint": {
+            "path": str(ckpt), "every_blocks": 1000, "interval_s": 0.0}}},   # written when the node ends
+    }, sort_keys=False))
+    monkeypatch.setenv("ROS_DOMAIN_ID", str(ros_domain_id))
+    ended = run_fresh_interpreter(_INTERRUPTED_GRAPH, config, timeout_s=300)
+    started, returned = ended["at_destroy"]
+    assert ended["status"] == "interrupted" and started == returned >= 3, ended
+    assert checkpoint.blocks_accepted(ckpt) == returned < N_BLOCKS
+    # The resumed run replays the bag from its first block: the checkpoint's blocks are refused
+    # as repeats, the rest counted once; the total is one uninterrupted pass (bogie life).
+    done = subprocess.run([sys.executable, "-m", "bogie_bringup.cli", "run", "--one-process", "--config", str(config),
+                           "--json", "--timeout", "120"], capture_output=True, text=True, timeout=180)
+    assert done.returncode == 0, done.stderr
+    final, reference = json.loads(done.stdout), life(bag, config)
+    np.testing.assert_allclose([h["damage_with_residue"] for h in final["hotspots"]],
+                               reference.damage_with_residue, rtol=1e-12, atol=0)
+    assert [h["cycles_counted"] for h in final["hotspots"]] == list(reference.cycles_counted)
+    assert checkpoint.read(ckpt)[1]["counters"]["blocks_accepted"] == N_BLOCKS

@@ -34,12 +34,15 @@ changing for RECORDER_QUIET_S), so a bag of a finished run is complete.
 from __future__ import annotations
 
 import importlib
+import signal
+import threading
 import time
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
 
-from bogie_common.node_main import EXECUTORS, GRAPH_EXECUTOR, localhost_discovery_by_default, make_executor  # noqa: F401
+from bogie_common.node_main import (EXECUTORS, GRAPH_EXECUTOR, interrupt_between_callbacks,  # noqa: F401
+                                    localhost_discovery_by_default, make_executor)
 from bogie_common.parameters import check_parameter_file, check_values, load_parameter_file, node_names
 
 from .graph_counters import (MAX_BLOCKS_IN_FLIGHT, RECORDER_GRACE_S, RECORDER_QUIET_S,  # noqa: F401
@@ -154,7 +157,26 @@ def chain_overrides(config_path: Path, bogies: tuple[str, ...], overrides: dict 
 
 class FiniteRun:
     """``run()`` of a graph to the end of a finite run, on its ``counters()`` (graph_counters):
-    spin ``executor`` until the damage path is drained, then let a healthy recorder catch up."""
+    spin ``executor`` until the damage path is drained, then let a healthy recorder catch up.
+
+    ``interrupt()`` (what a first SIGINT calls while ``run`` is under way, see
+    ``bogie_common.node_main.interrupt_between_callbacks``) makes ``run`` raise
+    KeyboardInterrupt after the callback in progress has returned, never inside it: a
+    KeyboardInterrupt raised by Python's own handler could land in the fatigue node's
+    callback between the rainflow push and its bookkeeping, and the checkpoint the node writes
+    when it is destroyed would hold half a block.
+    """
+
+    interrupted = False
+
+    def interrupt(self) -> None:
+        """Ask ``run`` to stop between callbacks (safe to call from a signal handler)."""
+        self.interrupted = True
+
+    def _spin_once(self, timeout_s: float) -> None:
+        self.executor.spin_once(timeout_sec=timeout_s)
+        if self.interrupted:
+            raise KeyboardInterrupt
 
     def _check(self) -> None:
         """Raise if the graph cannot go on (a node process died); nothing in one process."""
@@ -170,16 +192,27 @@ class FiniteRun:
         while time.monotonic() - start < max(settle_s, 0.0) or (
                 last >= 0 and time.monotonic() - since < RECORDER_QUIET_S
                 and time.monotonic() - start < RECORDER_GRACE_S):
-            self.executor.spin_once(timeout_sec=0.02)
+            self._spin_once(0.02)
             now_count = recorded_blocks(self.counters())
             if now_count != last:
                 last, since = now_count, time.monotonic()
 
     def run(self, timeout_s: float | None = None, on_tick: Callable | None = None, settle_s: float = 0.2) -> bool:
-        """Spin until drained (True) or until ``timeout_s`` (False)."""
+        """Spin until drained (True) or until ``timeout_s`` (False); KeyboardInterrupt, between
+        callbacks, once interrupted. In the main thread a first SIGINT interrupts it (a second
+        raises at once)."""
         deadline = None if timeout_s is None else time.monotonic() + timeout_s
+        in_main_thread = threading.current_thread() is threading.main_thread()
+        previous_sigint = interrupt_between_callbacks(self.interrupt) if in_main_thread else None
+        try:
+            return self._run_until(deadline, on_tick, settle_s)
+        finally:
+            if in_main_thread:
+                signal.signal(signal.SIGINT, previous_sigint)
+
+    def _run_until(self, deadline: float | None, on_tick: Callable | None, settle_s: float) -> bool:
         while self.context.ok():
-            self.executor.spin_once(timeout_sec=0.05)
+            self._spin_once(0.05)
             self._check()
             if on_tick is not None:
                 on_tick(self)

@@ -25,6 +25,7 @@ import os
 import signal
 import sys
 import threading
+from typing import Callable
 
 import rclpy
 from rclpy.duration import Duration
@@ -79,7 +80,7 @@ def localhost_discovery_by_default() -> str:
     return os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
 
 
-def interrupt_between_callbacks():
+def interrupt_between_callbacks(on_first: Callable[[], None] | None = None):
     """Make a first SIGINT stop the node between callbacks; returns the handler it replaced.
 
     rclpy's SIGINT handler (installed by ``rclpy.init``) shuts the contexts down and then calls
@@ -90,6 +91,10 @@ def interrupt_between_callbacks():
     shutdown rclpy already did ends the spin loop once the callback has returned) and raises
     KeyboardInterrupt on the second, for a node stuck in a callback. SIGTERM needs nothing:
     rclpy does not pass it on to Python's default action. Call it from the main thread.
+
+    A loop that spins a Context of its own (the graph runner's), for which rclpy installs no
+    handler, passes ``on_first``: the first SIGINT calls it (to note a stop the loop acts on
+    between callbacks) instead of doing nothing.
     """
     interrupts = 0
 
@@ -98,6 +103,8 @@ def interrupt_between_callbacks():
         interrupts += 1
         if interrupts > 1:
             raise KeyboardInterrupt
+        if on_first is not None:
+            on_first()
 
     return signal.signal(signal.SIGINT, on_sigint)
 
