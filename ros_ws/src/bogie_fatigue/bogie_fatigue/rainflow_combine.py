@@ -74,7 +74,7 @@ the record ranges of the history (tens of points for a stationary load) but by o
 point per reversal for an exactly repeating constant amplitude (ties close with
 X >= Y), so segments of such signals should be kept short.
 """
-from itertools import chain
+import threading
 
 import numpy as np
 from numba import njit
@@ -83,6 +83,8 @@ from . import _kernel
 from .rainflow import StreamingRainflow, _Shard
 
 _HALF = 0.5
+#: Held while a shard's thread appends to a SegmentRainflow's head log (shared by its shards).
+_HEAD_LOG_LOCK = threading.Lock()
 
 
 class SegmentRainflow(StreamingRainflow):
@@ -91,6 +93,12 @@ class SegmentRainflow(StreamingRainflow):
     head of the residue, in order), the damage of those half cycles apart from the full
     cycles', the largest full-cycle range, and (with ``record_cycles``) the index of the
     end of the leading plateau.
+
+    The head is a log of flat arrays (channel, start point and, with ``record_cycles``, its
+    sample index), appended to in the order the points are dropped, so in time order per
+    channel, by one compiled pass per buffer of closed cycles (the whole frame's 72,448
+    channels drop ~149,000 start points in their first second: per-channel Python lists
+    took a fifth of the counting's time); :meth:`head` gives it channel by channel.
 
     Every property (``damage``, ``damage_with_residue``, ``cycles_counted``, ``max_range``,
     ``residue``, ``cycles``) has the meaning and value of ``StreamingRainflow``'s.
@@ -103,10 +111,19 @@ class SegmentRainflow(StreamingRainflow):
         super().__init__(n_channels, record_cycles=record_cycles, model=model, initial_capacity=initial_capacity,
                          max_residue=max_residue, threads=threads)
         n = self.n_channels
-        self._head_v = [[] for _ in range(n)]
-        self._head_i = [[] for _ in range(n)] if self.record_cycles else None
+        self._set_head(np.zeros(0, np.int64), np.zeros(0), np.zeros(0, np.int64))
         self._hsum, self._hcomp, self._fullmax = np.zeros(n), np.zeros(n), np.zeros(n)
         self._lead_end = np.zeros(n, dtype=np.int64)
+
+    def _set_head(self, channels, values, indices, capacity=1024):
+        """The head log from its entries (each channel's in the order dropped), with room."""
+        size = max(capacity, 2 * channels.size)
+        self._log_ch, self._log_v = np.zeros(size, np.int64), np.zeros(size)
+        self._log_i = np.zeros(size if self.record_cycles else 0, np.int64)
+        self._log_n = channels.size
+        self._log_ch[:channels.size], self._log_v[:channels.size] = channels, values
+        if self.record_cycles:
+            self._log_i[:channels.size] = indices
 
     def push(self, block, check=None):
         """As ``StreamingRainflow.push``; with ``record_cycles`` also tracks the leading plateau."""
@@ -132,28 +149,36 @@ class SegmentRainflow(StreamingRainflow):
         return lead
 
     def _take_closures(self, shard, n):
-        """Full cycles as the base class does; start-point half cycles to the head (per
-        shard of channels: the shards' threads touch disjoint channels)."""
-        if _raise_full_max(self._fullmax, shard.clo_ch, shard.clo_r, shard.clo_w, n) == n:    # no half cycle
-            return super()._take_closures(shard, n)
-        half = np.flatnonzero(shard.clo_w[:n] == _HALF)
-        full = np.flatnonzero(shard.clo_w[:n] != _HALF)
-        ch = shard.clo_ch[half]
-        for c, s in zip(ch.tolist(), shard.clo_s[half].tolist()):
-            self._head_v[c].append(s)
+        """Full cycles as the base class does; start-point half cycles to the head log, their
+        damage to their own sum (the shards' threads touch disjoint channels of the sums; the
+        log, which they share, is appended to under a lock)."""
+        with _HEAD_LOG_LOCK:
+            if self._log_n + n > self._log_ch.size:
+                self._grow_head(self._log_n + n)
+            n_full, self._log_n = _split_closures(shard.clo_ch, shard.clo_r, shard.clo_m, shard.clo_w, shard.clo_s,
+                                                  shard.clo_i, n, self.record_cycles, self._fullmax, self._log_ch,
+                                                  self._log_v, self._log_i, self._log_n)
+        super()._take_closures(shard, n_full)
+        if n_full == n:
+            return
+        half = slice(n_full, n)
         if self.model is not None:
-            _kernel.add_damage(ch, shard.clo_r[half], shard.clo_m[half], shard.clo_w[half], half.size, self._m,
-                               self._hsum, self._hcomp)
+            _kernel.add_damage(shard.clo_ch[half], shard.clo_r[half], shard.clo_m[half], shard.clo_w[half],
+                               n - n_full, self._m, self._hsum, self._hcomp)
         if self.record_cycles:
-            for c, i in zip(ch.tolist(), shard.clo_i[half, 0].tolist()):
-                self._head_i[c].append(i)
+            ch = shard.clo_ch[half]
             rows = np.column_stack([shard.clo_r[half], shard.clo_m[half], shard.clo_w[half], shard.clo_i[half]])
             for c in np.unique(ch):
                 self._records[c].append(rows[ch == c])
-        for buffer in (shard.clo_ch, shard.clo_r, shard.clo_m, shard.clo_w, shard.clo_s, shard.clo_i):
-            if buffer.shape[0]:
-                buffer[:full.size] = buffer[full]
-        super()._take_closures(shard, full.size)
+
+    def _grow_head(self, need):
+        """Room for ``need`` entries in the head log (at least doubling)."""
+        size = max(need, 2 * self._log_ch.size)
+        for name in ("_log_ch", "_log_v") + (("_log_i",) if self.record_cycles else ()):
+            old = getattr(self, name)
+            grown = np.zeros(size, old.dtype)
+            grown[:self._log_n] = old[:self._log_n]
+            setattr(self, name, grown)
 
     @property
     def damage(self):
@@ -161,20 +186,33 @@ class SegmentRainflow(StreamingRainflow):
         self._need_model("damage")
         return (self._dsum + self._dcomp) + (self._hsum + self._hcomp)
 
+    def head(self):
+        """The head channel by channel: (start points dropped per channel, their values and,
+        with ``record_cycles``, their sample indices (else None), channel after channel, each
+        channel's in the order dropped)."""
+        channels = self._log_ch[:self._log_n]
+        order = np.argsort(channels, kind="stable")
+        lengths = np.bincount(channels, minlength=self.n_channels).astype(np.int64)
+        return lengths, self._log_v[:self._log_n][order], \
+            self._log_i[:self._log_n][order] if self.record_cycles else None
+
     def head_lengths(self):
         """Start points dropped so far (= start-point half cycles) per channel."""
-        return np.array([len(h) for h in self._head_v], dtype=np.int64)
+        return np.bincount(self._log_ch[:self._log_n], minlength=self.n_channels).astype(np.int64)
 
     def extended_residue(self, channel):
         """The complete rainflow residue of ``channel``: head, kept residue, pending point."""
-        return np.concatenate([self._head_v[self._channel(channel)], self.residue(channel)])
+        c = self._channel(channel)
+        head = self._log_v[:self._log_n][self._log_ch[:self._log_n] == c]
+        return np.concatenate([head, self.residue(c)])
 
     # ------------------------------------------------------------ persistence
     def get_state(self):
         """``StreamingRainflow.get_state`` plus the head, its damage and the largest full range."""
         state = super().get_state()
-        state.update(head_v=np.array([v for h in self._head_v for v in h]), head_len=self.head_lengths(),
-                     hsum=self._hsum.copy(), hcomp=self._hcomp.copy(), fullmax=self._fullmax.copy())
+        head_len, head_v, _ = self.head()
+        state.update(head_v=head_v, head_len=head_len, hsum=self._hsum.copy(), hcomp=self._hcomp.copy(),
+                     fullmax=self._fullmax.copy())
         return state
 
     def plain_state(self):
@@ -198,8 +236,7 @@ class SegmentRainflow(StreamingRainflow):
         if head_len.shape != (obj.n_channels,) or head_v.size != head_len.sum() or np.any(head_len < 0) or \
                 any(a.shape != (obj.n_channels,) for a in extra.values()):
             raise ValueError("state: head arrays are inconsistent")
-        flat, ends = head_v.tolist(), np.cumsum(head_len).tolist()
-        obj._head_v = [flat[e - n:e] for e, n in zip(ends, head_len.tolist())]
+        obj._set_head(np.repeat(np.arange(obj.n_channels, dtype=np.int64), head_len), head_v, None)
         obj._hsum, obj._hcomp, obj._fullmax = extra["hsum"], extra["hcomp"], extra["fullmax"]
         return obj
 
@@ -240,16 +277,42 @@ def _check_operands(a, b):
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def _raise_full_max(fullmax, clo_ch, clo_r, clo_w, n):
-    """Raise each channel's largest full-cycle range by the full cycles among the first ``n``
-    closures; returns how many are full (``np.maximum.at`` cost ~5x more, per closure)."""
+def _split_closures(clo_ch, clo_r, clo_m, clo_w, clo_s, clo_i, n, record, fullmax, log_ch, log_v, log_i, log_n):
+    """Split the first ``n`` buffered closures: full cycles first, then the start-point half
+    cycles, each in buffer order; each channel's largest full-cycle range raised; each half
+    cycle's dropped start point (``clo_s``; with ``record`` its index) appended to the head
+    log from ``log_n`` (room for ``n`` more is the caller's).  Returns (full cycles, new
+    ``log_n``).  One pass when all are full (the common case), else a second that moves the
+    rows (``np.maximum.at`` and boolean masks cost ~5x more per closure)."""
     n_full = 0
     for k in range(n):
         if clo_w[k] != _HALF:
             c = clo_ch[k]
             fullmax[c] = max(fullmax[c], clo_r[k])
             n_full += 1
-    return n_full
+    if n_full == n:
+        return n_full, log_n
+    n_half = n - n_full
+    h_ch, h_r, h_m, h_w = np.empty(n_half, np.int64), np.empty(n_half), np.empty(n_half), np.empty(n_half)
+    h_s, h_i = np.empty(n_half), np.empty((n_half if record else 0, 2), np.int64)
+    f = h = 0
+    for k in range(n):
+        if clo_w[k] != _HALF:
+            clo_ch[f], clo_r[f], clo_m[f], clo_w[f], clo_s[f] = clo_ch[k], clo_r[k], clo_m[k], clo_w[k], clo_s[k]
+            if record:
+                clo_i[f, 0], clo_i[f, 1] = clo_i[k, 0], clo_i[k, 1]
+            f += 1
+        else:
+            h_ch[h], h_r[h], h_m[h], h_w[h], h_s[h] = clo_ch[k], clo_r[k], clo_m[k], clo_w[k], clo_s[k]
+            log_ch[log_n + h], log_v[log_n + h] = clo_ch[k], clo_s[k]
+            if record:
+                h_i[h, 0], h_i[h, 1] = clo_i[k, 0], clo_i[k, 1]
+                log_i[log_n + h] = clo_i[k, 0]
+            h += 1
+    clo_ch[n_full:n], clo_r[n_full:n], clo_m[n_full:n], clo_w[n_full:n], clo_s[n_full:n] = h_ch, h_r, h_m, h_w, h_s
+    if record:
+        clo_i[n_full:n] = h_i
+    return n_full, log_n + n_half
 
 
 def _neumaier_add(s, comp, s2, comp2):
@@ -281,18 +344,19 @@ def _residue_block(b, shift):
 
     Column c is ``b.extended_residue(c)`` then its last point repeated, built for all the
     channels at once (per channel, the whole frame's 72,448 took seconds per combine)."""
-    head_len, plen = b.head_lengths(), b._plen
+    (head_len, head_v, head_i), plen = b.head(), b._plen
     rows = int((head_len + plen).max()) + 1
     block = np.repeat(b._top_v[None, :], rows, axis=0)      # the pending point, below the rest
     channel, row = _within(head_len)
-    block[row, channel] = np.fromiter(chain.from_iterable(b._head_v), dtype=np.float64, count=channel.size)
+    block[row, channel] = head_v
     channel, row = _within(plen)
     block[head_len[channel] + row, channel] = b._pool_v[b._offset[channel] + row]
     if not b.record_cycles:
         return block, None
     index = np.empty((rows, b.n_channels), dtype=np.int64)
+    head_end = np.cumsum(head_len)
     for c in range(b.n_channels):
-        idx = np.concatenate([b._head_i[c], b.residue_indices(c)]).astype(np.int64)
+        idx = np.concatenate([head_i[head_end[c] - head_len[c]:head_end[c]], b.residue_indices(c)])
         idx[0] = b._lead_end[c] if shift else 0      # b's first point: end of its leading plateau
         index[:idx.size, c], index[idx.size:, c] = idx + shift, idx[-1] + shift
     return block, index
@@ -313,7 +377,7 @@ def combine(a, b):
     segment = isinstance(out, SegmentRainflow)
     if out.record_cycles:
         record_marks = [len(parts) for parts in out._records]
-        head_marks = [len(h) for h in out._head_i] if segment else None
+        head_mark = out._log_n if segment else None
         if segment and shift:     # a leading plateau that b goes on with
             go_on = (a._dirn == _kernel.SINGLE) & (block[0] == a._v)
             out._lead_end[go_on] = shift + b._lead_end[go_on]
@@ -322,7 +386,7 @@ def combine(a, b):
     out._feed(block, shift)
     out.n_samples = shift + b.n_samples
     if out.record_cycles:
-        _map_new_indices(out, index, shift, record_marks, head_marks)
+        _map_new_indices(out, index, shift, record_marks, head_mark)
     # b's full cycles
     full_counted = b._counted - _HALF * b.head_lengths()
     out._counted += full_counted
@@ -344,26 +408,27 @@ def combine(a, b):
 def _copied(value):
     if isinstance(value, (np.ndarray, _Shard)):     # a shard's working memory too: no two counters share it
         return value.copy()
-    if isinstance(value, list):     # of lists or arrays (per channel), or of numbers (a channel's head)
-        return [_copied(v) for v in value] if value and isinstance(value[0], (list, np.ndarray, _Shard)) \
-            else list(value)
+    if isinstance(value, list):     # of lists of arrays (records per channel), or of shards
+        return [_copied(v) for v in value]
     return value
 
 
-def _map_new_indices(out, index, shift, record_marks, head_marks):
+def _map_new_indices(out, index, shift, record_marks, head_mark):
     """Turn the kernel's row indices (``shift + row``) of what the fed block produced into
-    the whole history's sample indices; the pending point's index is the last sample."""
-    def mapped(c, k):
+    the whole history's sample indices (records, head log entries from ``head_mark``,
+    residue); the pending point's index is the last sample."""
+    def mapped(c, k):       # c: a channel, or one per entry of k
         k = np.asarray(k, dtype=np.int64)
         rows = k - shift
         return np.where(rows >= 0, index[np.clip(rows, 0, index.shape[0] - 1), c], k)
 
+    if head_mark is not None:
+        new = slice(head_mark, out._log_n)
+        out._log_i[new] = mapped(out._log_ch[new], out._log_i[new])
     for c in range(out.n_channels):
         for j in range(record_marks[c], len(out._records[c])):
             part = out._records[c][j]
             part[:, 3], part[:, 4] = mapped(c, part[:, 3]), mapped(c, part[:, 4])
-        if head_marks is not None:
-            out._head_i[c][head_marks[c]:] = mapped(c, out._head_i[c][head_marks[c]:]).tolist()
         o, n = out._offset[c], out._plen[c]
         out._pool_i[o:o + n] = mapped(c, out._pool_i[o:o + n])
     moving = out._dirn != _kernel.SINGLE

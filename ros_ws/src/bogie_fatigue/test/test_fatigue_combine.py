@@ -169,3 +169,41 @@ def test_refuses_what_cannot_be_joined():
         combine(a, SegmentRainflow(2))
     with pytest.raises(ValueError, match="records cycles, b does not"):
         combine(SegmentRainflow(2, record_cycles=True, model=MODEL), a)
+
+
+def test_head_log_on_threads_and_over_many_closure_buffers():
+    """Growing oscillations drop the start point at every reversal: 700 channels' heads
+    (~140,000 points) outgrow the head log's first size and fill many closure buffers with
+    half cycles, on 2 threads at once (blocks large enough to be split) and on 1. The heads
+    are the same on both, equal to the reversals each channel dropped, and the segments
+    joined equal one pass."""
+    rng = np.random.default_rng(11)
+    n, n_channels = 800, 700
+    t = np.arange(n)[:, None]
+    x = 120e6 + 1e5 * (t + 1) * (-1.0) ** t * rng.uniform(0.5, 1.0, n_channels)
+    x[:, ::3] = history(rng, n, x[:, ::3].shape[1], "walk")      # and ordinary channels between them
+    parts = {}
+    for threads in (1, 2):
+        parts[threads] = []
+        for block in np.split(x, [300, 550]):
+            s = SegmentRainflow(n_channels, model=MODEL, threads=threads)
+            s.push(block)
+            parts[threads].append(s)
+    assert parts[2][0].threads == 2 and len(parts[2][0]._shards) == 2
+    for one, two in zip(*parts.values()):
+        state1, state2 = one.get_state(), two.get_state()
+        assert state1.keys() == state2.keys()
+        for key in state1:
+            np.testing.assert_array_equal(state1[key], state2[key], err_msg=key)
+    first = parts[2][0]
+    growing = np.flatnonzero(np.arange(n_channels) % 3)
+    assert first.head_lengths()[growing].min() >= 290 and first.head_lengths().sum() > 130_000
+    c = growing[0]
+    np.testing.assert_array_equal(first.extended_residue(c), x[:300, c])     # every sample a turning point
+    one = StreamingRainflow(n_channels, model=MODEL, threads=1)
+    one.push(x)
+    for combined in (tree(parts[2]), left_fold(parts[1]), right_fold(parts[2])):
+        np.testing.assert_allclose(combined.damage_with_residue, one.damage_with_residue, rtol=1e-12, atol=0)
+        np.testing.assert_array_equal(combined.cycles_counted, one.cycles_counted)
+        np.testing.assert_array_equal(combined.max_range, one.max_range)
+        np.testing.assert_array_equal(combined.get_state()["pool_v"], one.get_state()["pool_v"])
