@@ -11,9 +11,9 @@
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>bogie_msgs</exec_depend>
   <exec_depend>bogie_common</exec_depend>
+  <exec_depend>bogie_recording</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
 
-  <test_depend>bogie_recording</test_depend>
   <test_depend>bogie_dynamics</test_depend>
   <test_depend>bogie_stress</test_depend>
   <test_depend>bogie_fatigue</test_depend>

@@ -9,13 +9,21 @@ Subscribes to ``bogie/fatigue_state`` (bogie_msgs/FatigueState), ``bogie/stress`
 
 The fatigue state is subscribed with the state's own QoS (``bogie_common.qos.STATE_QOS``:
 RELIABLE, TRANSIENT_LOCAL, depth 1), so a dashboard that starts after the fatigue node shows
-the latest damage at once. The block and diagnostics subscriptions are best-effort (a viewer
-must never slow the graph down; a best-effort subscription matches reliable and best-effort
-publishers alike).
+the latest damage at once. The block subscriptions are best-effort and keep the latest block
+only (``VIEWER_BLOCK_QOS``): a busy dashboard drops blocks, which the page counts (each
+topic's ``dropped``: gaps in the blocks' sequence numbers), and never holds a publisher
+back (a reliable writer does not wait for best-effort readers; a best-effort subscription
+matches reliable and best-effort publishers alike). Diagnostics are best-effort too, with
+room for a burst from every node.
+
+Blocks and states are taken as their CDR bytes (``raw=True``: no rosidl message built, no
+Python object per value) and read with the project's one CDR reader
+(``bogie_recording.cdr.decoder_for``), whose arrays are numpy views of the bytes: of a
+stress block of 1,000 hotspots (0.8 MB) only the traced hotspots' columns are read.
 
 Parameters (read-only, set at start): ``address`` (default 127.0.0.1), ``port`` (0 picks a
 free port), ``token`` or ``token_file`` (required for a non-loopback address),
-``update_rate_hz``, ``window_s`` and ``bogies`` ("": the node's own namespace's topics;
+``update_rate_hz``, ``window_s``, ``trace_hotspots`` and ``bogies`` ("": the node's own namespace's topics;
 "leading,trailing": the chains in those namespaces, below the node's, as ``bogie run --bogies``
 and two_bogies.launch.xml run them; the page then has a selector per bogie). A refused
 setting ends the program with status 2 and a one-line error.
@@ -37,6 +45,8 @@ from bogie_common.parameters import ParameterSpec
 from bogie_common.qos import STATE_QOS
 from bogie_common.timers import steady_timer
 from bogie_msgs.msg import FatigueState, ForceBlock, StressBlock
+from bogie_recording.cdr import CdrError, decoder_for
+from bogie_recording.message_definitions import full_message_definition
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -46,8 +56,9 @@ from . import (DashboardConfigError, DashboardInputError, DashboardServer, Dashb
 from .state import bogie_topic
 from .trace_buffer import TraceInputError
 
-_VIEWER_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
-                         reliability=ReliabilityPolicy.BEST_EFFORT)
+#: Stress and force blocks: the latest only, best-effort (see the module's docstring).
+VIEWER_BLOCK_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
+_DIAGNOSTICS_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
 
 #: All read-only: the server is built once at start.
 PARAMETERS = (
@@ -60,6 +71,8 @@ PARAMETERS = (
     ParameterSpec("token_file", "", "File holding the access token (first line), instead of the token parameter."),
     ParameterSpec("update_rate_hz", 4.0, "Page updates per second (server-sent events).", 0.1, 100.0),
     ParameterSpec("window_s", 20.0, "Length of the stress and force traces shown [s].", 0.1, 3600.0),
+    ParameterSpec("trace_hotspots", 8, "Hotspots whose stress trace is kept: the critical one and the next most "
+                  "damaged (a hotspot that becomes critical has its trace already).", 1, 1000),
     ParameterSpec("bogies", "", "Bogies shown: \"\" = the topics of the node's own namespace; a comma-separated "
                   "list (leading,trailing) = the bogie/... topics of each namespace of that name."),
 )
@@ -71,7 +84,8 @@ def stamp_seconds(stamp) -> float:
 
 
 def block_array(values, n_samples: int, n_columns: int, what: str) -> np.ndarray:
-    """A row-major message array as (n_samples, n_columns); a wrong length raises."""
+    """A row-major message array as (n_samples, n_columns) (a view of a decoded message's
+    float64 values); a wrong length raises."""
     data = np.asarray(values, dtype=float)
     if data.size != n_samples * n_columns:
         raise DashboardInputError(
@@ -79,18 +93,19 @@ def block_array(values, n_samples: int, n_columns: int, what: str) -> np.ndarray
     return data.reshape(n_samples, n_columns)
 
 
-def fatigue_summary(msg: FatigueState) -> FatigueSummary:
-    """The plain-Python copy of a FatigueState the dashboard library works with."""
+def fatigue_summary(msg) -> FatigueSummary:
+    """What the dashboard library keeps of a FatigueState (decoded from its CDR bytes, or an
+    rclpy message): the arrays as numpy arrays over the message's values, not copied."""
     points, labels = hotspot_names(msg)
     return FatigueSummary(
         stamp_s=stamp_seconds(msg.header.stamp), frame_id=msg.header.frame_id,
-        element_ids=list(msg.element_ids), points=points, labels=labels,
-        damage_closed=list(msg.damage_closed), damage_with_residue=list(msg.damage_with_residue),
-        cycles_counted=list(msg.cycles_counted), max_range_pa=list(msg.max_range_pa),
-        damage_rate_per_km=list(msg.damage_rate_per_km),
-        damage_rate_per_hour=list(msg.damage_rate_per_hour),
-        remaining_life_km=list(msg.remaining_life_km),
-        remaining_life_hours=list(msg.remaining_life_hours),
+        element_ids=np.asarray(msg.element_ids), points=points, labels=labels,
+        damage_closed=np.asarray(msg.damage_closed), damage_with_residue=np.asarray(msg.damage_with_residue),
+        cycles_counted=np.asarray(msg.cycles_counted), max_range_pa=np.asarray(msg.max_range_pa),
+        damage_rate_per_km=np.asarray(msg.damage_rate_per_km),
+        damage_rate_per_hour=np.asarray(msg.damage_rate_per_hour),
+        remaining_life_km=np.asarray(msg.remaining_life_km),
+        remaining_life_hours=np.asarray(msg.remaining_life_hours),
         sn_curve=msg.sn_curve, mean_stress_model=msg.mean_stress_model,
         critical_damage=msg.critical_damage, critical_index=msg.critical_index,
         elapsed_s=msg.elapsed_s, distance_m=msg.distance_m, last_sequence=msg.last_sequence,
@@ -106,6 +121,29 @@ def bogie_namespaces(node_namespace: str, bogies: str) -> tuple[str, ...]:
     if any(not name for name in names) and len(names) > 1:
         raise DashboardConfigError(f"bogies: an empty name in {bogies!r}")
     return tuple("/".join(part for part in (own, name) if part) for name in names)
+
+
+def cdr_decoder(message_type):
+    """The CDR reader's decoder of a message type (``bogie_msgs.msg.StressBlock`` ->
+    ``bogie_msgs/msg/StressBlock``), from its installed definition."""
+    name = f"{message_type.__module__.split('.')[0]}/msg/{message_type.__name__}"
+    return decoder_for(full_message_definition(name), name)
+
+
+class _BlockNames:
+    """The names of the last block's columns: decoded again only when the block's joined
+    names or element ids change (the same objects are passed on while they do not)."""
+
+    def __init__(self):
+        self._joined, self.element_ids, self.points, self.labels = None, [], [], []
+
+    def of(self, msg) -> tuple[list, list[str], list[str]]:
+        ids = np.asarray(msg.element_ids)
+        joined = (msg.points_joined, msg.labels_joined)
+        if joined != self._joined or not np.array_equal(ids, self.element_ids):
+            self.points, self.labels = hotspot_names(msg)
+            self.element_ids, self._joined = ids.tolist(), joined
+        return self.element_ids, self.points, self.labels
 
 
 def diagnostic_entries(msg: DiagnosticArray) -> list[DiagnosticEntry]:
@@ -127,21 +165,25 @@ class DashboardNode(Node):
         try:
             token = self._token(values["token"], values["token_file"])
             namespaces = bogie_namespaces(self.get_namespace(), values["bogies"])
-            self._state = DashboardState(window_s=float(values["window_s"]), bogies=namespaces)
+            self._state = DashboardState(window_s=float(values["window_s"]), bogies=namespaces,
+                                         trace_hotspots=int(values["trace_hotspots"]))
             self._server = DashboardServer(
-                self._state.snapshot, address=values["address"], port=values["port"], token=token,
+                self._state.snapshot_json, address=values["address"], port=values["port"], token=token,
                 update_rate_hz=float(values["update_rate_hz"]), log=self.get_logger().debug)
         except (DashboardConfigError, DashboardInputError, TraceInputError) as error:
             self.destroy_node()
             raise DashboardConfigError(str(error)) from error
+        self._decode = {kind: cdr_decoder(message_type) for kind, message_type in
+                        (("fatigue", FatigueState), ("stress", StressBlock), ("forces", ForceBlock))}
+        self._names = {bogie: _BlockNames() for bogie in namespaces}
         for bogie in namespaces:
-            self.create_subscription(FatigueState, bogie_topic(bogie, "fatigue"),
-                                     functools.partial(self._on_fatigue, bogie), STATE_QOS)
-            self.create_subscription(StressBlock, bogie_topic(bogie, "stress"),
-                                     functools.partial(self._on_stress, bogie), _VIEWER_QOS)
-            self.create_subscription(ForceBlock, bogie_topic(bogie, "forces"),
-                                     functools.partial(self._on_forces, bogie), _VIEWER_QOS)
-        self.create_subscription(DiagnosticArray, topics.DIAGNOSTICS, self._on_diagnostics, _VIEWER_QOS)
+            for kind, message_type, callback, qos in (
+                    ("fatigue", FatigueState, self._on_fatigue, STATE_QOS),
+                    ("stress", StressBlock, self._on_stress, VIEWER_BLOCK_QOS),
+                    ("forces", ForceBlock, self._on_forces, VIEWER_BLOCK_QOS)):
+                self.create_subscription(message_type, bogie_topic(bogie, kind),
+                                         functools.partial(self._on_raw, bogie, kind, callback), qos, raw=True)
+        self.create_subscription(DiagnosticArray, topics.DIAGNOSTICS, self._on_diagnostics, _DIAGNOSTICS_QOS)
         self._report = Diagnostics(self)
         steady_timer(self, 1.0, self._publish_status)
         self._server.start()
@@ -169,28 +211,28 @@ class DashboardNode(Node):
     def _warn(self, topic: str, error: Exception) -> None:
         self.get_logger().warning(f"{topic}: message not shown: {error}", throttle_duration_sec=5.0)
 
-    def _on_fatigue(self, bogie: str, msg: FatigueState) -> None:
+    def _on_raw(self, bogie: str, kind: str, callback, data: bytes) -> None:
+        """A message's CDR bytes decoded and handed on; anything it cannot show is a warning."""
         try:
-            self._state.update_fatigue(fatigue_summary(msg), bogie=bogie)
-        except DashboardInputError as error:
-            self._warn(bogie_topic(bogie, "fatigue"), error)
+            callback(bogie, self._decode[kind](data))
+        except (CdrError, DashboardInputError, TraceInputError) as error:
+            self._warn(bogie_topic(bogie, kind), error)
 
-    def _on_stress(self, bogie: str, msg: StressBlock) -> None:
-        try:
-            data = block_array(msg.data_pa, msg.n_samples, len(msg.element_ids), "StressBlock.data_pa")
-            self._state.add_stress_block(
-                stamp_seconds(msg.header.stamp), msg.sample_period_s, list(msg.element_ids),
-                *hotspot_names(msg), msg.measure, data, msg.speed_m_s, msg.distance_m, bogie=bogie)
-        except (DashboardInputError, TraceInputError) as error:
-            self._warn(bogie_topic(bogie, "stress"), error)
+    def _on_fatigue(self, bogie: str, msg) -> None:
+        self._state.update_fatigue(fatigue_summary(msg), bogie=bogie)
 
-    def _on_forces(self, bogie: str, msg: ForceBlock) -> None:
-        try:
-            data = block_array(msg.data_n, msg.n_samples, len(msg.channel_names), "ForceBlock.data_n")
-            self._state.add_force_block(stamp_seconds(msg.header.stamp), msg.sample_period_s,
-                                        list(msg.channel_names), data, msg.speed_m_s, msg.distance_m, bogie=bogie)
-        except (DashboardInputError, TraceInputError) as error:
-            self._warn(bogie_topic(bogie, "forces"), error)
+    def _on_stress(self, bogie: str, msg) -> None:
+        element_ids, points, labels = self._names[bogie].of(msg)
+        data = block_array(msg.data_pa, msg.n_samples, len(element_ids), "StressBlock.data_pa")
+        self._state.add_stress_block(
+            stamp_seconds(msg.header.stamp), msg.sample_period_s, element_ids, points, labels, msg.measure,
+            data, msg.speed_m_s, msg.distance_m, bogie=bogie, stream=(msg.run_id, msg.sequence))
+
+    def _on_forces(self, bogie: str, msg) -> None:
+        data = block_array(msg.data_n, msg.n_samples, len(msg.channel_names), "ForceBlock.data_n")
+        self._state.add_force_block(stamp_seconds(msg.header.stamp), msg.sample_period_s, msg.channel_names,
+                                    data, msg.speed_m_s, msg.distance_m, bogie=bogie,
+                                    stream=(msg.run_id, msg.sequence))
 
     def _on_diagnostics(self, msg: DiagnosticArray) -> None:
         self._state.update_diagnostics(diagnostic_entries(msg))
@@ -201,6 +243,8 @@ class DashboardNode(Node):
                   "update_rate_hz": f"{self._server.update_rate_hz:g}"}
         for topic, seen in self._state.topics().items():
             values[f"messages {topic}"] = seen["count"]
+            if seen["dropped"]:
+                values[f"dropped {topic}"] = seen["dropped"]
             values[f"age_s {topic}"] = "never" if seen["age_s"] is None else f"{seen['age_s']:.3f}"
         self._report(OK, self.get_name(), f"serving {self.url}", values, hardware_id="")
 

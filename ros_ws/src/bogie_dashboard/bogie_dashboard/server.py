@@ -11,15 +11,20 @@ the only resources are
 * ``/events``          server-sent events (WHATWG HTML, "Server-sent events"): one
                        ``data:`` line of JSON with the state snapshot, ``update_rate_hz``
                        times a second,
-* ``/state.json``      the current snapshot once (for scripts and tests).
+* ``/state.json``      the current snapshot once (for scripts and tests): the text of the
+                       broadcaster's latest frame, at most one tick old.
 
-A broadcaster thread builds and serialises one snapshot per tick and every open stream
-sends that same frame, so the cost does not grow with the number of viewers (which is
-bounded by ``max_streams``). Access control is in :mod:`.access`.
+A broadcaster thread builds and serialises one snapshot per tick and every open stream and
+every ``/state.json`` request sends that same text, so the cost grows neither with the number
+of viewers (bounded by ``max_streams``) nor with how often scripts ask: a request costs a
+socket write, never a snapshot under the GIL the graph may share (bench/bench_graph.py
+asks 20 times a second). It ticks only while someone reads (an open stream, or a request
+in the last ``IDLE_S`` seconds); the first request after a pause builds a snapshot itself.
+Access control is in :mod:`.access`.
 """
 from __future__ import annotations
 
-import json
+import math
 import socket
 import threading
 import time
@@ -30,6 +35,7 @@ from typing import Callable
 from urllib.parse import unquote, urlsplit
 
 from .access import COOKIE_NAME, DashboardConfigError, authorize, check_settings, public_url
+from .state import encode_json
 
 ASSETS_DIR = Path(__file__).with_name("assets")
 _CONTENT_TYPES = {
@@ -50,6 +56,7 @@ _SECURITY_HEADERS = {
                                "form-action 'none'; frame-ancestors 'none'",
 }
 MAX_UPDATE_RATE_HZ = 30.0
+IDLE_S = 10.0    # the broadcaster stops ticking this long after the last reader
 
 
 def load_assets(folder: Path = ASSETS_DIR) -> dict[str, tuple[bytes, str]]:
@@ -65,14 +72,19 @@ def load_assets(folder: Path = ASSETS_DIR) -> dict[str, tuple[bytes, str]]:
 
 
 class _Broadcaster:
-    """Ticks at a fixed rate; each tick serialises one snapshot into the frame all streams send."""
+    """Ticks at a fixed rate while read; each tick serialises one snapshot into the frame all
+    streams send and the body every ``/state.json`` answer sends."""
 
-    def __init__(self, snapshot: Callable[[], dict], period_s: float):
+    def __init__(self, snapshot: Callable[[], dict | str], period_s: float):
         self._snapshot = snapshot
         self._period_s = period_s
         self._cond = threading.Condition()
+        self._build_lock = threading.Lock()
         self._frame_number = 0
         self._frame = b""
+        self._body = b""
+        self._built_at = -math.inf
+        self._wanted_until = -math.inf
         self._stopping = False
         self._thread = threading.Thread(target=self._run, name="dashboard-broadcaster", daemon=True)
 
@@ -86,23 +98,58 @@ class _Broadcaster:
         if self._thread.is_alive():
             self._thread.join()
 
+    def _want(self) -> None:
+        """Someone reads: tick (again) for the next IDLE_S seconds."""
+        with self._cond:
+            self._wanted_until = time.monotonic() + IDLE_S
+            self._cond.notify_all()
+
+    def _wanted(self) -> bool:
+        return self._stopping or time.monotonic() < self._wanted_until
+
+    def refresh(self, max_age_s: float | None = None) -> int:
+        """Build a frame unless the latest is at most ``max_age_s`` (default: a tick) old; its
+        number. Concurrent callers wait for one build and share it."""
+        max_age_s = self._period_s if max_age_s is None else max_age_s
+        with self._build_lock:
+            with self._cond:
+                if self._frame_number and time.monotonic() - self._built_at <= max_age_s:
+                    return self._frame_number
+            snapshot = self._snapshot()
+            payload = snapshot if isinstance(snapshot, str) else encode_json(snapshot)
+            with self._cond:
+                self._frame_number += 1
+                self._frame = f"id: {self._frame_number}\ndata: {payload}\n\n".encode()
+                self._body = payload.encode()
+                self._built_at = time.monotonic()
+                self._cond.notify_all()
+                return self._frame_number
+
+    def body(self) -> bytes:
+        """The latest snapshot's JSON, at most one tick old (built now after a pause)."""
+        self._want()
+        self.refresh(2 * self._period_s)
+        with self._cond:
+            return self._body
+
     def _run(self) -> None:
         next_tick = time.monotonic()
         while True:
-            payload = encode_snapshot(self._snapshot())
             with self._cond:
+                self._cond.wait_for(self._wanted)
                 if self._stopping:
                     return
-                self._frame_number += 1
-                self._frame = f"id: {self._frame_number}\ndata: {payload}\n\n".encode()
-                self._cond.notify_all()
+            # A frame a request built less than half a tick ago stands for this tick's.
+            self.refresh(self._period_s / 2)
+            with self._cond:
                 next_tick += self._period_s
-                # After a stall (the machine was busy), tick on from now, not in a burst.
+                # After a stall or a pause, tick on from now, not in a burst.
                 next_tick = max(next_tick, time.monotonic())
                 self._cond.wait_for(lambda: self._stopping, timeout=max(0.0, next_tick - time.monotonic()))
 
     def next_frame(self, after: int, timeout_s: float) -> tuple[int, bytes] | None:
         """The first frame newer than ``after``; ``(after, b"")`` on time-out; None when stopping."""
+        self._want()
         with self._cond:
             self._cond.wait_for(lambda: self._stopping or self._frame_number > after, timeout=timeout_s)
             if self._stopping:
@@ -112,20 +159,16 @@ class _Broadcaster:
             return self._frame_number, self._frame
 
 
-def encode_snapshot(snapshot: dict) -> str:
-    """Compact JSON on one line (an SSE ``data:`` field ends at a newline); no NaN/inf allowed."""
-    return json.dumps(snapshot, separators=(",", ":"), allow_nan=False)
-
-
 class DashboardServer:
-    """Serves the dashboard page and a live stream of ``snapshot()`` on ``address:port``.
+    """Serves the dashboard page and a live stream of ``snapshot()`` (a dict, or its JSON text)
+    on ``address:port``.
 
     ``port`` 0 picks a free port (see :attr:`port`, :attr:`url`). ``token`` empty means no
     access control, which :func:`.access.check_settings` allows on loopback only; a bad
     setting raises :class:`~.access.DashboardConfigError` before anything is bound.
     """
 
-    def __init__(self, snapshot: Callable[[], dict], address: str = "127.0.0.1", port: int = 0,
+    def __init__(self, snapshot: Callable[[], dict | str], address: str = "127.0.0.1", port: int = 0,
                  token: str = "", update_rate_hz: float = 4.0, max_streams: int = 16,
                  log: Callable[[str], None] | None = None, assets_dir: Path = ASSETS_DIR):
         check_settings(address, port, token)
@@ -140,7 +183,6 @@ class DashboardServer:
         self._streams = 0
         self._streams_lock = threading.Lock()
         self.update_rate_hz = float(update_rate_hz)
-        self._snapshot = snapshot
         self._broadcaster = _Broadcaster(snapshot, 1.0 / update_rate_hz)
         server_class = type("_Server", (ThreadingHTTPServer,), {
             "address_family": socket.AF_INET6 if ":" in address else socket.AF_INET,
@@ -261,7 +303,7 @@ class _Handler(BaseHTTPRequestHandler):
             body, content_type = self.dashboard._assets[path]
             self._reply(HTTPStatus.OK, body, content_type, cookie, send_body)
         elif path == "/state.json":
-            body = encode_snapshot(self.dashboard._snapshot()).encode()
+            body = self.dashboard._broadcaster.body()
             self._reply(HTTPStatus.OK, body, "application/json", cookie, send_body)
         elif path == "/events":
             self._stream(cookie, send_body)
@@ -287,7 +329,7 @@ class _Handler(BaseHTTPRequestHandler):
                 return
             self.connection.settimeout(10.0)  # a viewer that stops reading is dropped
             self.wfile.write(b"retry: 2000\n\n")
-            last = 0
+            last = dashboard._broadcaster.refresh() - 1   # the first frame sent is at most a tick old
             while True:
                 frame = dashboard._broadcaster.next_frame(last, timeout_s=5.0)
                 if frame is None:

@@ -1,11 +1,23 @@
 """What the dashboard shows, kept in bounded memory and turned into JSON-ready snapshots.
 
 The ROS node feeds this from four topics (converted to the plain values below, so this
-module needs no ROS); the HTTP server asks for :meth:`DashboardState.snapshot` a few
+module needs no ROS); the HTTP server asks for :meth:`DashboardState.snapshot_json` a few
 times a second and sends it to every open page. Everything is bounded: the latest fatigue
-state, two :class:`~.trace_buffer.MinMaxTraceBuffer` traces (stress of every hotspot and
-the suspension forces) of a fixed window per bogie, and at most ``max_diagnostics``
-diagnostic statuses (the least recently updated one is dropped first).
+state, two :class:`~.trace_buffer.MinMaxTraceBuffer` traces (stress and suspension forces)
+of a fixed window per bogie, and at most ``max_diagnostics`` diagnostic statuses (the least
+recently updated one is dropped first).
+
+What a stress block costs does not grow with the number of hotspots: the page draws the
+critical hotspot's trace, so only ``trace_hotspots`` columns of each block are kept (the
+critical hotspot and the next most damaged of the latest fatigue state, so that a hotspot
+that becomes critical has its trace already; before the first state, the block's first
+columns). Nor does what a snapshot costs grow with the number of its readers or of the
+states received: a fatigue state is turned into JSON once, on the first snapshot after it
+arrived, and that text is used for the top level and the ``bogies`` entry alike.
+
+Blocks carry their run and sequence number; a gap within a run is a block the dashboard
+never saw (its block subscriptions keep only the latest block, so a busy dashboard drops
+blocks rather than holding the graph back). Each topic's ``dropped`` counts them.
 
 Several bogies (``bogies=("leading", "trailing")``: the chains of ``bogie run --bogies``, one
 namespace each) are kept apart: each has its own fatigue state, traces, motion and topic
@@ -21,6 +33,7 @@ numbers. Snapshots use SI units; the page converts for display (MPa, kN, km, km/
 """
 from __future__ import annotations
 
+import json
 import math
 import threading
 import time
@@ -106,6 +119,24 @@ class DiagnosticEntry:
     values: tuple[tuple[str, str], ...]
 
 
+def encode_json(value) -> str:
+    """Compact JSON on one line (an SSE ``data:`` field ends at a newline); no NaN/inf allowed."""
+    return json.dumps(value, separators=(",", ":"), allow_nan=False)
+
+
+def _json_object(items: Sequence[tuple[str, str]]) -> str:
+    """A JSON object from keys and their values' JSON text (encoded once, used where needed)."""
+    return "{" + ",".join(f"{encode_json(key)}:{text}" for key, text in items) + "}"
+
+
+def _json_values(values) -> list:
+    """An array's values for JSON: floats as they are, non-finite ones as :func:`json_number`."""
+    array = np.asarray(values, dtype=float)
+    if np.isfinite(array).all():
+        return array.tolist()
+    return [json_number(v) for v in array.tolist()]
+
+
 def hotspot_key(element_id: int, point: str) -> str:
     """The identity of a hotspot shared by StressBlock columns and FatigueState entries."""
     return f"{int(element_id)}/{point}"
@@ -144,6 +175,53 @@ def bogie_topic(bogie: str, kind: str) -> str:
     return topics.absolute(BOGIE_TOPICS[kind], "/" + bogie)
 
 
+class _StressColumns:
+    """The hotspots of a stress block's columns: their keys, labels and column numbers. Made
+    again only when a block names other columns (the node passes the same lists while the
+    names are unchanged, so that is an identity test per block)."""
+
+    def __init__(self, element_ids: Sequence[int], points: Sequence[str], labels: Sequence[str]):
+        if not len(element_ids) == len(points) == len(labels):
+            raise DashboardInputError(
+                f"StressBlock: element_ids ({len(element_ids)}), points ({len(points)}) and "
+                f"labels ({len(labels)}) must have one entry per hotspot")
+        self.names = (element_ids, points, labels)
+        self.keys = tuple(hotspot_key(e, p) for e, p in zip(element_ids, points))
+        self.labels = dict(zip(self.keys, labels))
+        self.column = {key: column for column, key in enumerate(self.keys)}
+
+    def same(self, element_ids, points, labels) -> bool:
+        if all(a is b for a, b in zip(self.names, (element_ids, points, labels))):
+            return True
+        return (list(points) == list(self.names[1]) and list(labels) == list(self.names[2])
+                and np.array_equal(np.asarray(element_ids), np.asarray(self.names[0])))
+
+
+class _TopicCount:
+    """Messages received on a topic, when the last one came and the blocks never seen (gaps
+    in the sequence numbers of one run)."""
+
+    __slots__ = ("count", "seen", "dropped", "run_id", "sequence")
+
+    def __init__(self):
+        self.count, self.seen, self.dropped = 0, None, 0
+        self.run_id, self.sequence = None, None
+
+    def received(self, now: float, stream: tuple[str, int] | None) -> None:
+        self.count += 1
+        self.seen = now
+        if stream is None:
+            return
+        run_id, sequence = stream
+        if run_id == self.run_id and self.sequence is not None and sequence > self.sequence:
+            self.dropped += sequence - self.sequence - 1
+        self.run_id, self.sequence = run_id, sequence
+
+    def json(self, now: float) -> dict:
+        return {"count": self.count, "age_s": None if self.seen is None else now - self.seen,
+                "dropped": self.dropped}
+
+
 class _BogieView:
     """What the page shows of one bogie: its fatigue state, traces, motion and topic counts."""
 
@@ -152,8 +230,11 @@ class _BogieView:
         self.stress = MinMaxTraceBuffer(window_s, n_buckets)
         self.forces = MinMaxTraceBuffer(window_s, n_buckets)
         self.stress_labels: dict[str, str] = {}
+        self.stress_columns: _StressColumns | None = None
         self.stress_measure = ""
         self.fatigue: FatigueSummary | None = None
+        self.fatigue_text: str | None = None      # the state's JSON without age_s, made on demand
+        self.traced: tuple[str, ...] | None = None  # hotspot keys whose stress is kept (None: no state yet)
         self.motion: dict | None = None
         self.topic = {kind: bogie_topic(name, kind) for kind in BOGIE_TOPICS}
 
@@ -163,12 +244,16 @@ class DashboardState:
 
     ``bogies`` names the bogies shown (namespaces without the slash; ``""`` the root
     namespace); the ``bogie`` argument of the update methods picks one (None: the first).
+    ``trace_hotspots``: how many hotspots' stress is kept per bogie (the critical one first).
     """
 
     def __init__(self, window_s: float = 20.0, n_buckets: int = 300, max_diagnostics: int = 32,
-                 clock: Callable[[], float] = time.monotonic, bogies: Sequence[str] = ("",)):
+                 clock: Callable[[], float] = time.monotonic, bogies: Sequence[str] = ("",),
+                 trace_hotspots: int = 8):
         if not (isinstance(max_diagnostics, int) and max_diagnostics >= 1):
             raise DashboardInputError(f"max_diagnostics: must be an integer >= 1, got {max_diagnostics!r}")
+        if not (isinstance(trace_hotspots, int) and trace_hotspots >= 1):
+            raise DashboardInputError(f"trace_hotspots: must be an integer >= 1, got {trace_hotspots!r}")
         if not bogies or len(set(bogies)) != len(bogies) or any(not isinstance(b, str) for b in bogies):
             raise DashboardInputError(f"bogies: one or more distinct names expected, got {list(bogies)!r}")
         self._lock = threading.Lock()
@@ -177,8 +262,9 @@ class DashboardState:
         self._window_s = next(iter(self._bogies.values())).stress.window_s
         self._diagnostics: OrderedDict[str, tuple[DiagnosticEntry, float]] = OrderedDict()
         self._max_diagnostics = max_diagnostics
-        self._received = {topic: [0, None] for view in self._bogies.values() for topic in view.topic.values()}
-        self._received[topics.DIAGNOSTICS] = [0, None]
+        self._trace_hotspots = trace_hotspots
+        self._received = {topic: _TopicCount() for view in self._bogies.values() for topic in view.topic.values()}
+        self._received[topics.DIAGNOSTICS] = _TopicCount()
 
     @property
     def bogies(self) -> tuple[str, ...]:
@@ -192,52 +278,72 @@ class DashboardState:
             raise DashboardInputError(f"bogie {bogie!r}: not one of the bogies shown {list(self._bogies)}")
         return self._bogies[bogie]
 
-    def _count(self, topic: str) -> None:
-        entry = self._received[topic]
-        entry[0] += 1
-        entry[1] = self._clock()
+    def _count(self, topic: str, stream: tuple[str, int] | None = None) -> None:
+        self._received[topic].received(self._clock(), stream)
 
     def update_fatigue(self, summary: FatigueSummary, bogie: str | None = None) -> None:
         """Keep the newest fatigue state of a bogie (a bad one raises and is not kept)."""
         summary.validate()
+        traced = self._most_damaged(summary)
         view = self._view(bogie)
         with self._lock:
-            view.fatigue = summary
+            view.fatigue, view.fatigue_text, view.traced = summary, None, traced
             self._count(view.topic["fatigue"])
+
+    def _most_damaged(self, f: FatigueSummary) -> tuple[str, ...]:
+        """The keys of the critical hotspot and the next most damaged, ``trace_hotspots`` in all."""
+        n = len(f.element_ids)
+        if not n:
+            return ()
+        damage = np.asarray(f.damage_with_residue, dtype=float)
+        k = min(self._trace_hotspots, n)
+        top = np.argpartition(-np.nan_to_num(damage, nan=-np.inf), k - 1)[:k] if k < n else np.arange(n)
+        chosen = [int(f.critical_index)] + [int(i) for i in top if i != f.critical_index][:k - 1]
+        return tuple(hotspot_key(f.element_ids[i], f.points[i]) for i in chosen)
 
     def add_stress_block(self, stamp_s: float, sample_period_s: float, element_ids: Sequence[int],
                          points: Sequence[str], labels: Sequence[str], measure: str,
                          data_pa: np.ndarray, speed_m_s: float, distance_m: float,
-                         bogie: str | None = None) -> None:
-        """Add a StressBlock: ``data_pa`` shaped (n_samples, n_hotspots) [Pa]."""
-        if not len(element_ids) == len(points) == len(labels):
-            raise DashboardInputError(
-                f"StressBlock: element_ids ({len(element_ids)}), points ({len(points)}) and "
-                f"labels ({len(labels)}) must have one entry per hotspot")
-        keys = tuple(hotspot_key(e, p) for e, p in zip(element_ids, points))
+                         bogie: str | None = None, stream: tuple[str, int] | None = None) -> None:
+        """Add a StressBlock: ``data_pa`` shaped (n_samples, n_hotspots) [Pa], of which only the
+        traced hotspots' columns are read. ``stream``: the block's (run_id, sequence)."""
         view = self._view(bogie)
+        columns = view.stress_columns
+        if columns is None or not columns.same(element_ids, points, labels):
+            columns = _StressColumns(element_ids, points, labels)
+        data = np.asarray(data_pa)
+        if data.ndim != 2 or data.shape[1] != len(columns.keys):
+            raise DashboardInputError(f"StressBlock: data of shape {data.shape} for {len(columns.keys)} hotspots")
         with self._lock:
-            view.stress.add_block(stamp_s, sample_period_s, keys, data_pa)
-            view.stress_labels = dict(zip(keys, labels))
+            traced = view.traced
+            if traced is None:
+                picked = list(range(min(self._trace_hotspots, len(columns.keys))))
+            else:
+                picked = sorted(columns.column[key] for key in traced if key in columns.column)
+            view.stress.add_block(stamp_s, sample_period_s, tuple(columns.keys[c] for c in picked),
+                                  data[:, picked])
+            view.stress_columns = columns
+            view.stress_labels = columns.labels
             view.stress_measure = measure
             self._set_motion(view, "stress", stamp_s, speed_m_s, distance_m)
-            self._count(view.topic["stress"])
+            self._count(view.topic["stress"], stream)
 
     def add_force_block(self, stamp_s: float, sample_period_s: float, channel_names: Sequence[str],
                         data_n: np.ndarray, speed_m_s: float, distance_m: float,
-                        bogie: str | None = None) -> None:
-        """Add a ForceBlock: ``data_n`` shaped (n_samples, n_channels) [N]."""
+                        bogie: str | None = None, stream: tuple[str, int] | None = None) -> None:
+        """Add a ForceBlock: ``data_n`` shaped (n_samples, n_channels) [N]. ``stream``: the
+        block's (run_id, sequence)."""
         view = self._view(bogie)
         with self._lock:
             view.forces.add_block(stamp_s, sample_period_s, tuple(channel_names), data_n)
             self._set_motion(view, "forces", stamp_s, speed_m_s, distance_m)
-            self._count(view.topic["forces"])
+            self._count(view.topic["forces"], stream)
 
     def _set_motion(self, view: _BogieView, kind: str, stamp_s: float, speed_m_s: float,
                     distance_m: float) -> None:
         # Speed and distance come from the forces (the start of the graph); from the stress
         # blocks (which copy them) only while no force block has been seen.
-        if kind == "stress" and self._received[view.topic["forces"]][1] is not None:
+        if kind == "stress" and self._received[view.topic["forces"]].seen is not None:
             return
         view.motion = {"topic": view.topic[kind], "stamp_s": stamp_s, "speed_m_s": json_number(speed_m_s),
                        "distance_m": json_number(distance_m)}
@@ -254,66 +360,72 @@ class DashboardState:
                     self._diagnostics.popitem(last=False)
             self._count(topics.DIAGNOSTICS)
 
-    def snapshot(self) -> dict:
-        """Everything the page shows, as plain JSON-ready values (SI units): per bogie under
-        ``bogies`` (in order), the first bogie's also at the top level."""
+    def snapshot_json(self) -> str:
+        """Everything the page shows, as JSON text (SI units): per bogie under ``bogies`` (in
+        order), the first bogie's also at the top level. A fatigue state's part is encoded
+        once (on the first snapshot after it arrived) and its ``age_s`` added each time."""
         with self._lock:
             now = self._clock()
-            taken = [(view, view.fatigue, view.stress.window(), view.forces.window(), dict(view.stress_labels),
-                      view.stress_measure, dict(view.motion) if view.motion else None)
+            taken = [(view, view.fatigue, view.fatigue_text, view.stress.window(), view.forces.window(),
+                      view.stress_labels, view.stress_measure, dict(view.motion) if view.motion else None)
                      for view in self._bogies.values()]
             # Sorted by name, so that rows keep their place on the page.
             diagnostics = sorted(((status, now - seen) for status, seen in self._diagnostics.values()),
                                  key=lambda item: item[0].name)
             seen = self._topics(now)
-        bogies = [{
-            "name": view.name,
-            "fatigue": self._fatigue_json(fatigue, seen[view.topic["fatigue"]]["age_s"]),
-            "stress": self._stress_json(stress, fatigue, labels, measure),
-            "forces": self._forces_json(forces),
-            "motion": motion,
-            "topics": {topic: seen[topic] for topic in view.topic.values()},
-        } for view, fatigue, stress, forces, labels, measure, motion in taken]
-        first = {key: value for key, value in bogies[0].items() if key not in ("name", "topics")}
-        return {
-            "window_s": self._window_s,
-            **first,
-            "bogies": bogies,
-            "diagnostics": [self._status_json(status, age) for status, age in diagnostics],
-            "topics": seen,
-        }
+        bogies = []
+        for view, fatigue, text, stress, forces, labels, measure, motion in taken:
+            if fatigue is not None and text is None:
+                text = encode_json(self._fatigue_json(fatigue))
+                with self._lock:
+                    if view.fatigue is fatigue:
+                        view.fatigue_text = text
+            age = seen[view.topic["fatigue"]]["age_s"]
+            bogies.append((view, [
+                ("fatigue", "null" if fatigue is None else f'{text[:-1]},"age_s":{encode_json(age)}}}'),
+                ("stress", encode_json(self._stress_json(stress, fatigue, labels, measure))),
+                ("forces", encode_json(self._forces_json(forces))),
+                ("motion", encode_json(motion))]))
+        listed = ",".join(_json_object([("name", encode_json(view.name)), *parts, (
+            "topics", encode_json({topic: seen[topic] for topic in view.topic.values()}))]) for view, parts in bogies)
+        return _json_object([
+            ("window_s", encode_json(self._window_s)),
+            *bogies[0][1],
+            ("bogies", f"[{listed}]"),
+            ("diagnostics", encode_json([self._status_json(status, age) for status, age in diagnostics])),
+            ("topics", encode_json(seen))])
+
+    def snapshot(self) -> dict:
+        """:meth:`snapshot_json` read back: the same content as plain values (for tests and scripts)."""
+        return json.loads(self.snapshot_json())
 
     def topics(self) -> dict[str, dict]:
-        """Per topic: messages received and seconds since the last one (None: never)."""
+        """Per topic: messages received, seconds since the last one (None: never) and blocks
+        never seen (``dropped``: gaps in the sequence numbers of a run)."""
         with self._lock:
             return self._topics(self._clock())
 
     def _topics(self, now: float) -> dict[str, dict]:
-        return {topic: {"count": count, "age_s": None if seen is None else now - seen}
-                for topic, (count, seen) in self._received.items()}
+        return {topic: entry.json(now) for topic, entry in self._received.items()}
 
     @staticmethod
-    def _fatigue_json(f: FatigueSummary | None, age_s: float | None) -> dict | None:
-        if f is None:
-            return None
-        hotspots = []
-        for i in range(len(f.element_ids)):
-            damage = float(f.damage_with_residue[i])
-            hotspots.append({
-                "key": hotspot_key(f.element_ids[i], f.points[i]),
-                "element_id": int(f.element_ids[i]), "point": f.points[i], "label": f.labels[i],
-                "damage": json_number(damage),
-                "fraction": json_number(damage / f.critical_damage),
-                "damage_closed": json_number(f.damage_closed[i]),
-                "cycles": json_number(f.cycles_counted[i]),
-                "max_range_pa": json_number(f.max_range_pa[i]),
-                "rate_per_km": json_number(f.damage_rate_per_km[i]),
-                "rate_per_hour": json_number(f.damage_rate_per_hour[i]),
-                "life_km": json_number(f.remaining_life_km[i]),
-                "life_hours": json_number(f.remaining_life_hours[i]),
-            })
+    def _fatigue_json(f: FatigueSummary) -> dict:
+        """A fatigue state for the page (without ``age_s``): one entry per hotspot."""
+        damage = np.asarray(f.damage_with_residue, dtype=float)
+        with np.errstate(invalid="ignore", over="ignore"):
+            fraction = damage / f.critical_damage
+        ids = np.asarray(f.element_ids).tolist()
+        columns = zip(ids, f.points, f.labels, *(_json_values(v) for v in (
+            damage, fraction, f.damage_closed, f.cycles_counted, f.max_range_pa, f.damage_rate_per_km,
+            f.damage_rate_per_hour, f.remaining_life_km, f.remaining_life_hours)))
+        hotspots = [{
+            "key": hotspot_key(element, point), "element_id": element, "point": point, "label": label,
+            "damage": d, "fraction": fr, "damage_closed": dc, "cycles": cycles, "max_range_pa": max_range,
+            "rate_per_km": per_km, "rate_per_hour": per_hour, "life_km": life_km, "life_hours": life_hours,
+        } for element, point, label, d, fr, dc, cycles, max_range, per_km, per_hour, life_km, life_hours
+            in columns]
         return {
-            "stamp_s": f.stamp_s, "frame_id": f.frame_id, "age_s": age_s,
+            "stamp_s": f.stamp_s, "frame_id": f.frame_id,
             "critical_damage": f.critical_damage, "critical_index": int(f.critical_index),
             "sn_curve": f.sn_curve, "mean_stress_model": f.mean_stress_model,
             "elapsed_s": json_number(f.elapsed_s), "distance_m": json_number(f.distance_m),

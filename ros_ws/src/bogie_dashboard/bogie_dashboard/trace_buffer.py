@@ -66,6 +66,21 @@ class MinMaxTraceBuffer:
         self._newest_bucket: int | None = None
         self._latest_s: float | None = None
 
+    def _rechannel(self, channels: tuple[str, ...]) -> None:
+        """Another channel list: the shared channels' buckets kept, new channels NaN."""
+        wanted = set(channels)
+        kept = {name: column for column, name in enumerate(self._channels) if name in wanted}
+        if not kept:
+            self._reset(channels)
+            return
+        minimum = np.full((self.n_buckets, len(channels)), np.nan)
+        maximum = np.full((self.n_buckets, len(channels)), np.nan)
+        for column, name in enumerate(channels):
+            if name in kept:
+                minimum[:, column] = self._min[:, kept[name]]
+                maximum[:, column] = self._max[:, kept[name]]
+        self._channels, self._min, self._max = channels, minimum, maximum
+
     @property
     def channels(self) -> tuple[str, ...]:
         return self._channels
@@ -74,9 +89,12 @@ class MinMaxTraceBuffer:
                   channels: tuple[str, ...], data: np.ndarray) -> None:
         """Add a block: ``data`` shaped (n_samples, n_channels), sample i at ``first + i*period``.
 
-        A new channel list starts the trace afresh, and so does a block that lies wholly
-        before the window (the clock jumped back: a replay started again). A bad block
-        raises :class:`TraceInputError` and leaves the trace as it was.
+        A new channel list keeps the buckets of the channels it shares with the old one (a
+        channel it adds reads NaN before its first block; the dashboard's traced hotspots
+        change as their damage ranks change); one sharing none starts the trace afresh, and
+        so does a block that lies wholly before the window (the clock jumped back: a replay
+        started again). A bad block raises :class:`TraceInputError` and leaves the trace as
+        it was.
         """
         channels = tuple(channels)
         data = np.asarray(data, dtype=float)
@@ -94,9 +112,10 @@ class MinMaxTraceBuffer:
         # A sample on a bucket boundary (t0 a whole number of buckets, as is usual) must
         # not fall into the previous bucket through rounding (4.1 / 0.1 = 40.999...).
         bucket = np.floor(times / self.bucket_s + _BOUNDARY_TOLERANCE).astype(np.int64)
-        if channels != self._channels or (
-                self._newest_bucket is not None and bucket[-1] <= self._newest_bucket - self.n_buckets):
+        if self._newest_bucket is not None and bucket[-1] <= self._newest_bucket - self.n_buckets:
             self._reset(channels)
+        elif channels != self._channels:
+            self._rechannel(channels)
         # Bucket numbers are non-decreasing within a block: reduce each run of equal numbers.
         starts = np.flatnonzero(np.r_[True, bucket[1:] != bucket[:-1]])
         numbers = bucket[starts]

@@ -10,9 +10,11 @@ import os
 import subprocess
 import sys
 import threading
+import time
 import urllib.error
 import urllib.request
 
+import numpy as np
 import pytest
 
 rclpy = pytest.importorskip("rclpy")
@@ -201,3 +203,97 @@ def test_a_dashboard_that_joins_late_shows_the_latched_state(ros_context, spun):
     snap = wait_for(lambda: get_json(node.url + "state.json")["fatigue"] or None, what="the latched state")
     assert snap["blocks_accepted"] == 8
     assert state_pub.get_subscription_count() >= 1
+
+
+def stress_block(n_samples: int, n_hotspots: int, sequence: int, run_id: str = "run-1") -> StressBlock:
+    from bogie_common.message_arrays import set_array
+
+    msg = StressBlock(run_id=run_id, sequence=sequence, n_samples=n_samples, sample_period_s=1e-4,
+                      points_joined="\n".join(f"p{i}" for i in range(n_hotspots)),
+                      labels_joined="\n".join(f"weld {i}" for i in range(n_hotspots)), measure="signed_von_mises",
+                      speed_m_s=22.0, distance_m=10.0 + sequence)
+    set_array(msg, "element_ids", range(7, 7 + n_hotspots), "I")
+    values = np.random.default_rng(sequence).normal(5e7, 2e7, n_samples * n_hotspots)
+    set_array(msg, "data_pa", values, "d")
+    msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(sequence * n_samples * 100_000, 1_000_000_000)
+    return msg
+
+
+def test_the_decoded_bytes_equal_the_deserialised_message():
+    """The node reads blocks and states from their CDR bytes with bogie_recording's reader:
+    every field it uses equals rclpy's deserialisation of the same bytes."""
+    from bogie_dashboard.dashboard_node import block_array, cdr_decoder, fatigue_summary
+    from bogie_common.hotspot_names import hotspot_names
+    from rclpy.serialization import deserialize_message, serialize_message
+
+    block = stress_block(100, 50, 3)
+    wire = serialize_message(block)
+    ours, theirs = cdr_decoder(StressBlock)(wire), deserialize_message(wire, StressBlock)
+    assert block_array(ours.data_pa, ours.n_samples, 50, "x").tolist() == \
+        np.asarray(theirs.data_pa).reshape(100, 50).tolist()
+    assert ours.element_ids.tolist() == list(theirs.element_ids)
+    assert hotspot_names(ours) == hotspot_names(theirs)
+    for field in ("run_id", "sequence", "sample_period_s", "n_samples", "measure", "speed_m_s", "distance_m"):
+        assert getattr(ours, field) == getattr(theirs, field), field
+    assert (ours.header.stamp.sec, ours.header.stamp.nanosec) == (theirs.header.stamp.sec, theirs.header.stamp.nanosec)
+    state = fatigue_message()
+    wire = serialize_message(state)
+    ours = fatigue_summary(cdr_decoder(FatigueState)(wire))
+    theirs = fatigue_summary(deserialize_message(wire, FatigueState))
+    for field, value in vars(theirs).items():
+        mine = getattr(ours, field)
+        assert (mine.tolist() == value.tolist()) if isinstance(value, np.ndarray) else mine == value, field
+
+
+def test_it_keeps_answering_while_blocks_arrive_faster_than_it_handles_them(ros_context, spun, monkeypatch):
+    """Stress blocks of 1,000 hotspots at several hundred a second into a dashboard that takes
+    20 ms over each: it keeps the latest block only, in order, drops the rest without holding
+    the publisher back, counts exactly the ones it never saw, and /state.json answers throughout."""
+    from bogie_common.qos import BLOCK_QOS
+    from bogie_dashboard.state import DashboardState
+
+    handled, slow = [], DashboardState.add_stress_block
+
+    def add_slowly(self, *args, stream=None, **kwargs):
+        time.sleep(0.02)
+        handled.append(stream[1])
+        return slow(self, *args, stream=stream, **kwargs)
+
+    monkeypatch.setattr(DashboardState, "add_stress_block", add_slowly)
+    node = spun(DashboardNode(context=ros_context, parameter_overrides=[Parameter("port", value=0)]))
+    publisher = rclpy.create_node("stress_node", context=ros_context)
+    stress_pub = publisher.create_publisher(StressBlock, "/bogie/stress", BLOCK_QOS)   # as stress_node
+    blocks = [stress_block(100, 1000, k) for k in range(8)]
+    wait_for(lambda: stress_pub.get_subscription_count() >= 1 or None, what="the dashboard's subscription")
+    answers, stop = [], threading.Event()
+
+    def ask():
+        while not stop.is_set():
+            get_json(node.url + "state.json")
+            answers.append(time.monotonic())
+
+    asker = threading.Thread(target=ask, daemon=True)
+    asker.start()
+    n = 400
+    try:
+        started = time.monotonic()
+        for k in range(n):
+            msg = blocks[k % len(blocks)]
+            msg.sequence = k
+            stress_pub.publish(msg)
+            time.sleep(0.002)
+        ended = time.monotonic()
+
+        def settled():
+            before = len(handled)
+            time.sleep(0.5)
+            return len(handled) == before or None
+        wait_for(settled, 30, what="the dashboard to catch up")
+    finally:
+        stop.set()
+        asker.join(timeout=20)
+        publisher.destroy_node()
+    seen = get_json(node.url + "state.json")["topics"]["/bogie/stress"]
+    assert handled == sorted(handled) and len(handled) == seen["count"] < n
+    assert seen["dropped"] == handled[-1] - handled[0] + 1 - len(handled) > 0
+    assert sum(started <= t <= ended for t in answers) >= 5

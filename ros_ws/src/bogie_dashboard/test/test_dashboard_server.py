@@ -255,3 +255,34 @@ def test_a_port_in_use_is_a_clear_error(open_server):
     ("localhost.evil.example", False), ("", False)])
 def test_is_loopback(address, loopback):
     assert is_loopback(address) is loopback
+
+
+def test_state_json_is_the_ticks_text_not_a_snapshot_per_request():
+    """A script asking 40 times in a burst gets the text built at the last tick: a request costs
+    a socket write, not a snapshot (at most one build per tick, plus the first request's)."""
+    import time
+
+    built = []
+
+    def snapshot():
+        built.append(time.monotonic())
+        return {"n": len(built)}
+
+    with DashboardServer(snapshot, port=0, update_rate_hz=2.0) as server:   # a tick every 0.5 s
+        time.sleep(0.3)
+        assert built == []   # nobody reads: nothing is built
+        t0 = time.monotonic()
+        answers = [json.loads(request(server.port, "/state.json")[1])["n"] for _ in range(40)]
+        elapsed = time.monotonic() - t0
+    assert len(set(answers)) <= len(built) <= 2 + elapsed / 0.5
+    assert answers == sorted(answers) and answers[0] >= 1
+
+
+def test_a_pre_encoded_snapshot_is_sent_as_it_is():
+    text = json.dumps(SNAPSHOT, separators=(",", ":"))
+    with DashboardServer(lambda: text, port=0, update_rate_hz=20.0) as server:
+        assert request(server.port, "/state.json")[1] == text.encode()
+        response, _ = request(server.port, "/events", read_body=False)
+        events = read_events(response, 2)
+        response.close()
+    assert events[1]["data"] == text

@@ -267,3 +267,47 @@ def test_snapshot_size_does_not_grow_with_the_run():
         if k >= 20:
             sizes.append(len(json.dumps(state.snapshot(), allow_nan=False)))
     assert max(sizes) < 1.05 * min(sizes)
+
+
+def test_a_new_channel_list_keeps_the_buckets_of_the_channels_it_shares():
+    buffer = MinMaxTraceBuffer(window_s=1.0, n_buckets=10)
+    buffer.add_block(0.0, 0.01, ("a", "b"), np.column_stack([np.arange(50.0), -np.arange(50.0)]))
+    buffer.add_block(0.5, 0.01, ("b", "c"), np.full((50, 2), 100.0))
+    window = buffer.window()
+    assert window.channels == ("b", "c")
+    # b: the first half second from the first block (-i), the second from the second (100).
+    assert window.minimum[:5, 0].tolist() == [-9.0, -19.0, -29.0, -39.0, -49.0]
+    assert window.maximum[5:, 0].tolist() == [100.0] * 5
+    assert np.isnan(window.maximum[:5, 1]).all() and window.maximum[5:, 1].tolist() == [100.0] * 5
+
+
+def test_only_the_traced_hotspots_columns_are_kept_and_a_new_critical_has_its_trace():
+    """trace_hotspots = 2 of 5 columns: the critical hotspot and the next most damaged. When
+    the second one becomes critical its trace is already there; the others are not kept."""
+    state = DashboardState(window_s=1.0, n_buckets=10, trace_hotspots=2)
+    ids, points = [1, 2, 3, 4, 5], ["z1"] * 5
+    five = dict(element_ids=ids, points=points, labels=[f"w{i}" for i in ids],
+                damage_closed=[0.0] * 5, cycles_counted=[1] * 5, max_range_pa=[1e7] * 5,
+                damage_rate_per_km=[0.0] * 5, damage_rate_per_hour=[0.0] * 5,
+                remaining_life_km=[1.0] * 5, remaining_life_hours=[1.0] * 5)
+    state.update_fatigue(summary(**five, damage_with_residue=[0.1, 0.5, 0.0, 0.3, 0.2], critical_index=1))
+    data = np.arange(50 * 5, dtype=float).reshape(50, 5)   # column j holds 5 i + j
+    state.add_stress_block(0.0, 0.01, ids, points, five["labels"], "von_mises", data, 10.0, 0.0)
+    view = state._bogies[""]
+    assert view.stress.channels == ("2/z1", "4/z1")
+    state.update_fatigue(summary(**five, damage_with_residue=[0.1, 0.5, 0.0, 0.7, 0.2], critical_index=3))
+    stress = state.snapshot()["stress"]
+    assert stress["key"] == "4/z1" and stress["label"] == "w4"
+    assert stress["max_pa"] == data[:, 3].reshape(5, 10).max(axis=1).tolist()
+    state.add_stress_block(0.5, 0.01, ids, points, five["labels"], "von_mises", data, 10.0, 0.0)
+    assert set(view.stress.channels) == {"2/z1", "4/z1"}
+
+
+def test_dropped_blocks_are_the_gaps_in_a_runs_sequence_numbers():
+    state = DashboardState(window_s=1.0, n_buckets=10)
+    for k, (run, sequence) in enumerate([("a", 0), ("a", 1), ("a", 4), ("a", 5), ("b", 0), ("b", 2)]):
+        state.add_stress_block(k * 0.02, 0.01, [1], ["z1"], ["w"], "von_mises", np.ones((2, 1)), 1.0, 0.0,
+                               stream=(run, sequence))
+    seen = state.snapshot()["topics"]["/bogie/stress"]
+    assert seen["count"] == 6 and seen["dropped"] == 2 + 1   # 2 and 3 of run a, 1 of run b
+    assert state.snapshot()["topics"]["/bogie/forces"]["dropped"] == 0

@@ -284,14 +284,16 @@
     const file = rec && (rec.values.find((kv) => kv[0] === "file_path")
       || rec.values.find((kv) => /file|path/i.test(kv[0])));
     setText($("recorder-file"), file ? file[1] : "–");
-    // One row per topic the server counts (each bogie's three and /diagnostics), made once.
+    // One row per topic the server counts (each bogie's three and /diagnostics), made once;
+    // "dropped": blocks the dashboard never saw (gaps in their sequence numbers).
     for (const name of Object.keys(topics)) {
       if (!topicRows[name]) {
         const tr = el("tr", "", $("topics"));
         el("td", "mono", tr).textContent = name;
-        topicRows[name] = { count: el("td", "", tr), age: el("td", "", tr) };
+        topicRows[name] = { count: el("td", "", tr), dropped: el("td", "", tr), age: el("td", "", tr) };
       }
       setText(topicRows[name].count, String(topics[name].count));
+      setText(topicRows[name].dropped, String(topics[name].dropped || 0));
       setText(topicRows[name].age, age(topics[name].age_s));
     }
   }
