@@ -22,10 +22,15 @@ DAMAGING_SN, so equal damages are not equal zeros).  Printed side by side:
   the demo's dynamics node publishes them, of ``--demo-seconds``): decoding, serial
   ``bogie life`` and ``bogie fleet`` on one worker;
 * the whole frame [point-samples/s per core]: every point of the default table (72,448
-  stress points) through a fleet task on one thread (``count_bag``: ``read_bag``, as
-  ``bogie life --all-points``), over ``--frame-seconds`` of one bag, per CPU-second (wall
-  clock beside it), after an untimed short bag (a cold numba cache compiles there), and the
-  CPU time a bogie's tree adds per bag (the count pickled, unpickled and combined);
+  stress points) over ``--frame-seconds`` of one bag's forces on one thread, two ways side
+  by side, in turns: the fused kernel alone (``bench_whole_frame.py``'s fused path on the
+  same forces: no bag, a plain StreamingRainflow) and a fleet task (``count_bag``:
+  ``read_bag`` as ``bogie life --all-points``, the counter a SegmentRainflow), per
+  CPU-second (wall clock beside it), and the task's share of the kernel's rate (target:
+  within 10 %), after an untimed short bag (a cold numba cache compiles there); the CPU
+  time a bogie's tree adds per bag (the count pickled, unpickled and combined); the
+  counter's state and scratch; and ``bogie fleet --all-points`` of that bag on a
+  one-worker cluster: the worker's peak RSS (and its RSS once ready, before the job);
 * the ledger against a serial one-pass count of each bogie's whole history (one
   StreamingRainflow over its bags in time order): cycles and max range exact, damage to
   1e-12 relative;
@@ -43,6 +48,7 @@ as met or not, never asserted.
 
     python bench/bench_fleet.py            # 4 bogies x 20 bags x 60 s, 180 s demo bag (several minutes)
     python bench/bench_fleet.py --quick    # 2 bogies x 4 bags x 20 s, 2 s of whole frame, 20 s demo bag
+    python bench/bench_fleet.py --whole-frame-only    # the whole frame's lines alone (10 s; --quick: 2 s)
 """
 from __future__ import annotations
 
@@ -71,7 +77,8 @@ BLOCK = 100
 DEMO_BAG = Path("bags/random_fra4_80kmh")
 DEMO_DT_S, DEMO_BLOCK = 1e-4, 1000
 T0_NS = 1_700_000_000 * 10 ** 9
-TARGETS = {"decode_mb_s": 200.0, "x_real_time": 150.0, "point_samples_s": 1e8, "speedup": 1.7}
+TARGETS = {"decode_mb_s": 200.0, "x_real_time": 150.0, "point_samples_s": 1e8, "speedup": 1.7,
+           "task_vs_kernel": 0.9}
 
 
 def load() -> str:
@@ -268,16 +275,35 @@ def compare(result, units, table, model) -> tuple[bool, float]:
     return exact, worst
 
 
-def whole_frame(bag: Path, config: Path, seconds: float) -> tuple:
-    """(points, point-samples/s per CPU-second, the same per wall-clock second, CPU s of one
-    join's transfer and combine, MB moved, peak RSS MB of this process) of every point of the
-    default table over ``seconds`` of synthetic forces in a bag beside ``bag``, on one thread,
-    through a fleet task (``count_bag``: ``read_bag`` as ``bogie life --all-points`` reads it,
-    the counter a SegmentRainflow). A first short bag is counted untimed (with a cold numba
-    cache the kernels compile then, seconds); then what a tree reduction adds per bag: the
-    count pickled and unpickled (a worker's result moved) and joined to the short one's."""
+def fused_kernel(table, forces: np.ndarray, config: Path) -> tuple[float, float]:
+    """(CPU s, wall s) of ``forces`` through the fused whole-frame kernel alone, as
+    ``bench_whole_frame.py`` times it: the fatigue monitor of ``config`` on one thread, a
+    plain StreamingRainflow, every block of BLOCK samples a ``SuperposedStress`` to
+    ``FatigueMonitor.accept`` (no bag, no fleet task, no head kept for a later join)."""
+    from bogie_fatigue.monitor import Hotspots
+    from bogie_stress.superposed_rainflow import SuperposedStress
+
+    monitor = fatigue_monitor(config)
+    monitor.stream = StreamingRainflow(table.n_points, model=monitor.model, max_residue=monitor.max_residue, threads=1)
+    hotspots = Hotspots.of(table.element_ids, table.point_labels, table.labels())
+    started, cpu = time.perf_counter(), time.process_time()
+    for k, r0 in enumerate(range(0, forces.shape[0], BLOCK)):
+        part = forces[r0:r0 + BLOCK]
+        monitor.accept(k, hotspots, SuperposedStress(table, part, "signed_von_mises", threads=1), part.shape[0],
+                       DT_S, 22.2, 22.2 * r0 * DT_S)
+    return time.process_time() - cpu, time.perf_counter() - started
+
+
+def whole_frame(bag: Path, config: Path, seconds: float, repeats: int) -> dict:
+    """Every point of the default table over ``seconds`` of synthetic forces in a bag beside
+    ``bag``, on one thread, two ways side by side (in turns, the best of ``repeats`` each):
+    the fused kernel alone (:func:`fused_kernel`) and a fleet task (``count_bag``:
+    ``read_bag`` as ``bogie life --all-points`` reads the bag, the counter a
+    SegmentRainflow). A first short bag is counted untimed by both (with a cold numba cache
+    the kernels compile then, seconds); then what a tree reduction adds per bag: the count
+    pickled and unpickled (a worker's result moved) and joined to the short one's. Returns
+    the figures (point-samples/s per CPU-second and per wall-clock second of both, ...)."""
     import pickle
-    import resource
 
     from bogie_bringup.fleet.inputs import Listed, identify
     from bogie_bringup.fleet.work import count_bag, join
@@ -286,21 +312,58 @@ def whole_frame(bag: Path, config: Path, seconds: float) -> tuple:
     table = UnitStressTable.load(path)
     monitor = fatigue_monitor(config)
     monitor.threads = 1
-    counts, rates = [], []
+    bags, forces = {}, {}
     for name, length in (("whole_frame_warm", min(seconds, 0.2)), ("whole_frame", seconds)):
-        cut = bag.parent / name
-        synthetic.write_bag(cut, synthetic.forces(int(round(length / DT_S)), DT_S, seed=0), DT_S, block_size=BLOCK,
-                            start_ns=T0_NS)
+        forces[name] = synthetic.forces(int(round(length / DT_S)), DT_S, seed=0)
+        bags[name] = bag.parent / name
+        synthetic.write_bag(bags[name], forces[name], DT_S, block_size=BLOCK, start_ns=T0_NS)
+    warm = count_bag(identify(Listed(str(bags["whole_frame_warm"]))), StressSetup(path), monitor)
+    fused_kernel(table, forces["whole_frame_warm"], config)
+    identity = identify(Listed(str(bags["whole_frame"])))
+    samples = forces["whole_frame"].shape[0]
+    kernel, task, count = (float("inf"),) * 2, (float("inf"),) * 2, None
+    for _ in range(repeats):
+        kernel = min(kernel, fused_kernel(table, forces["whole_frame"], config))
         started, cpu = time.perf_counter(), time.process_time()
-        counts.append(count_bag(identify(Listed(str(cut))), StressSetup(path), monitor))
-        wall, cpu = time.perf_counter() - started, time.process_time() - cpu
-        samples = round(counts[-1].elapsed_s / DT_S)
-        rates = [table.n_points * samples / cpu, table.n_points * samples / wall]
+        count = count_bag(identity, StressSetup(path), monitor)
+        task = min(task, (time.process_time() - cpu, time.perf_counter() - started))
+        assert round(count.elapsed_s / DT_S) == samples
     cpu = time.process_time()
-    blob = pickle.dumps(counts[1], protocol=pickle.HIGHEST_PROTOCOL)
-    join(counts[0], pickle.loads(blob))
-    return (table.n_points, *rates, time.process_time() - cpu, len(blob) / 1e6,
-            resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024)
+    blob = pickle.dumps(count, protocol=pickle.HIGHEST_PROTOCOL)
+    join(warm, pickle.loads(blob))
+    work = table.n_points * samples
+    return {"points": table.n_points, "kernel": work / kernel[0], "kernel_wall": work / kernel[1],
+            "task": work / task[0], "task_wall": work / task[1], "join_s": time.process_time() - cpu,
+            "moved_mb": len(blob) / 1e6, "state_mb": count.counter.memory_bytes() / 1e6,
+            "scratch_mb": count.counter.scratch_bytes() / 1e6, "bag": str(bags["whole_frame"]), "table": path}
+
+
+def whole_frame_worker(bag: str, table_path: str, monitor) -> dict:
+    """The whole frame's fleet job (``bogie fleet --all-points`` of one bag) on a one-worker
+    embedded cluster: the worker's peak RSS (VmHWM) and its RSS once ready (plugin set up,
+    kernels warm, before the job), and the job's point-samples per CPU-second of the worker."""
+    setup = StressSetup(table_path)
+    with make_cluster(1) as client:
+        prepare_workers(client, setup, monitor)
+        ready = max(client.run(_rss_mb).values())
+        cpu0 = sum(client.run(_cpu_s).values())
+        started = time.perf_counter()
+        result = run(client, [bag], setup, monitor, ledger=None, curves=False)
+        wall = time.perf_counter() - started
+        cpu = sum(client.run(_cpu_s).values()) - cpu0
+        peak = max(client.run(_peak_rss_mb).values())
+    assert not result.errors, result.errors
+    state = next(iter(result.states.values()))
+    work = state.counter.n_channels * state.counter.n_samples
+    return {"ready_mb": ready, "peak_mb": peak, "rate": work / cpu, "rate_wall": work / wall}
+
+
+def _rss_mb() -> float:
+    """The worker's resident set now (VmRSS)."""
+    for line in Path("/proc/self/status").read_text().splitlines():
+        if line.startswith("VmRSS:"):
+            return int(line.split()[1]) / 1024.0
+    return float("nan")
 
 
 def demo_bag(args, root: Path) -> tuple[Path, str]:
@@ -327,6 +390,31 @@ def fleet_lines(name: str, workers: int, inputs, setup, monitor, signal_s: float
     return result, wall, rss
 
 
+def whole_frame_lines(bag: Path, config: Path, frame_seconds: float, quick: bool, monitor) -> None:
+    """Print the whole frame's figures (:func:`whole_frame`, :func:`whole_frame_worker`)."""
+    frame = whole_frame(bag, config, frame_seconds, repeats=1 if quick else 2)
+    ratio = frame["task"] / frame["kernel"]
+    print(f"whole frame, {frame['points']} points x {frame_seconds:g} s, 1 thread, point-samples/s per CPU-second "
+          f"(per wall-clock second): fused kernel alone {frame['kernel']:.3g} ({frame['kernel_wall']:.3g}), "
+          f"through a fleet task {frame['task']:.3g} ({frame['task_wall']:.3g}): {ratio:.2f}x the kernel's   "
+          f"{verdict(ratio, TARGETS['task_vs_kernel'], 'whole frame, fleet task / fused kernel [CPU time]')}   "
+          f"{verdict(frame['task'], TARGETS['point_samples_s'], 'whole frame, fleet task [point-samples/s/core]')}"
+          f"   {load()}", flush=True)
+    print(f"whole frame, per bag of a bogie's tree: the count moved ({frame['moved_mb']:.1f} MB pickled) and "
+          f"joined: {frame['join_s']:.2f} CPU s; the counter's state {frame['state_mb']:.0f} MB and scratch "
+          f"{frame['scratch_mb']:.0f} MB", flush=True)
+    worker = whole_frame_worker(frame["bag"], frame["table"], monitor)
+    print(f"whole frame, bogie fleet --all-points on 1 worker: peak RSS of the worker {worker['peak_mb']:.0f} MB "
+          f"({worker['ready_mb']:.0f} MB once ready, before the job: table, kernels, Dask); "
+          f"{worker['rate']:.3g} point-samples/s per CPU-second of the worker ({worker['rate_wall']:.3g} per "
+          f"wall-clock second)   {load()}", flush=True)
+
+
+def summary() -> None:
+    print(f"\ntargets ({load()}; figures taken under load are low):")
+    print("\n".join(SUMMARY))
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--quick", action="store_true",
@@ -335,6 +423,7 @@ def main() -> None:
     parser.add_argument("--bags", type=int, help="bags per bogie")
     parser.add_argument("--seconds", type=float, help="length of each bag [s]")
     parser.add_argument("--frame-seconds", type=float, help="signal through the whole frame [s]")
+    parser.add_argument("--whole-frame-only", action="store_true", help="only the whole frame's figures")
     parser.add_argument("--demo-bag", type=Path, default=DEMO_BAG, help=f"the demo's 10 kHz bag (default {DEMO_BAG})")
     parser.add_argument("--demo-seconds", type=float, help="length of the synthetic 10 kHz bag when --demo-bag is "
                                                            "not there [s] (default 180, 20 with --quick)")
@@ -355,6 +444,12 @@ def main() -> None:
             "stress_node": {"ros__parameters": {"table_path": hotspot_path, "measure": "signed_von_mises"}},
             "fatigue_node": {"ros__parameters": {"material": {"sut_pa": 490e6, "sy_pa": 260e6},
                                                  "sn": dict(DAMAGING_SN)}}}))
+        if args.whole_frame_only:
+            (root / "bags").mkdir()
+            monitor = fatigue_monitor(config)
+            monitor.threads = 1
+            whole_frame_lines(root / "bags" / "x", config, frame_seconds, args.quick, monitor)
+            return summary()
         units = write_fleet(root / "bags", bogies, n_bags, seconds)
         every_bag = [bag for bags in units.values() for bag in bags]
         total_mb = bag_bytes(every_bag) / 1e6
@@ -391,14 +486,8 @@ def main() -> None:
               f"{demo_rss[0]:.0f} MB counting the {demo_mb:.0f} MB demo bag: blocks are streamed (one chunk of the "
               f"file, at most {BATCH_VALUES * 8 / 2 ** 20:.0f} MB of stress per batch), never a whole bag", flush=True)
 
-        points, rate, wall_rate, join_s, moved_mb, rss = whole_frame(every_bag[0], config, frame_seconds)
-        print(f"whole frame, {points} points x {frame_seconds:g} s, 1 thread: {rate:.3g} point-samples/s per "
-              f"CPU-second ({wall_rate:.3g} per wall-clock second)   "
-              f"{verdict(rate, TARGETS['point_samples_s'], 'whole frame [point-samples/s per core]')}   "
-              f"peak RSS {rss:.0f} MB; per bag of a bogie's tree, the count moved ({moved_mb:.1f} MB pickled) and "
-              f"joined: {join_s:.2f} CPU s   {load()}", flush=True)
-    print(f"\ntargets ({load()}; figures taken under load are low):")
-    print("\n".join(SUMMARY))
+        whole_frame_lines(every_bag[0], config, frame_seconds, args.quick, monitor)
+    summary()
 
 
 if __name__ == "__main__":
