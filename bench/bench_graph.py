@@ -91,6 +91,7 @@ WARMUP_S = 2.0              # blocks of the first WARMUP_S of a live run are not
 WARMUP_BLOCKS = int(WARMUP_S * SAMPLE_RATE_HZ / BLOCK_SIZE)
 TARGET_P50_S, TARGET_P99_S, TARGET_SPEEDUP, TARGET_DASHBOARD_P95_S = 10e-3, 50e-3, 3.0, 0.1
 DASHBOARD_PERIOD_S = 0.05   # /state.json asked this often during the as-fast-as-possible runs
+UNTUNED = "DDS + malloc defaults"   # rows of node processes without node_environment's settings
 CHANNELS = ("primary_front_left", "primary_rear_left", "secondary_left",
             "primary_front_right", "primary_rear_right", "secondary_right")
 _domain = 150 + os.getpid() % 40
@@ -411,14 +412,16 @@ def run_in_process(params: Path, executor: str, duration_s: float, timeout_s: fl
 
 # --------------------------------------------------------------------- across processes
 def run_across_processes(params: Path, duration_s: float, timeout_s: float, log_dir: Path,
-                         cores: int | None = None, dashboard: bool = False, executor: str = "single") -> Run:
+                         cores: int | None = None, dashboard: bool = False, executor: str = "single",
+                         tuned: bool = True) -> Run:
     """ProcessGraph(params) (``bogie run --processes``) to the end on ``cores`` cores; the
-    observer in this process takes the force blocks' arrival as their publication."""
+    observer in this process takes the force blocks' arrival as their publication. ``tuned``
+    False: the node processes on Fast DDS's and glibc's defaults (``process_graph.node_environment``)."""
     from bogie_bringup.process_graph import ProcessGraph
 
     timeline = Timeline()
     with Cores(cores), ProcessGraph(params, domain_id=next_domain_id(), log_dir=log_dir,
-                                    executor=executor) as graph:
+                                    executor=executor, tuned=tuned) as graph:
         timeline.cpu_clock = CpuClock(graph)
         observer = observer_node(graph.context, timeline, forces=True)
         graph.executor.add_node(observer)
@@ -589,6 +592,16 @@ def machine() -> str:
             f"RMW {os.environ.get('RMW_IMPLEMENTATION', 'default (rmw_fastrtps_cpp)')}")
 
 
+def node_settings() -> str:
+    """What the graph runner sets in its node processes' environment, as it would now."""
+    from bogie_bringup.process_graph import node_environment
+
+    env = node_environment(dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE=os.environ.get(
+        "ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")))
+    keys = ("OPENBLAS_NUM_THREADS", "GLIBC_TUNABLES", "FASTRTPS_DEFAULT_PROFILES_FILE", "FASTDDS_BUILTIN_TRANSPORTS")
+    return ", ".join(f"{key}={env[key]}" for key in keys if key in env)
+
+
 def ms(x: float) -> str:
     return f"{x * 1e3:8.2f}"
 
@@ -664,6 +677,7 @@ def main(argv=None) -> int:
     parser.add_argument("--measure", default="signed_von_mises",
                         help="stress_node measure (default: the default scenario's signed_von_mises)")
     parser.add_argument("--skip-processes", action="store_true", help="only the in-process runs")
+    parser.add_argument("--skip-in-process", action="store_true", help="only the runs across processes")
     parser.add_argument("--multi", action="store_true", help="also rclpy's MultiThreadedExecutor in one process")
     parser.add_argument("--executors", default="events,single",
                         help="executors of the graph and its node processes, comma-separated (default "
@@ -709,6 +723,8 @@ def main(argv=None) -> int:
     afap_bare = write_params(work, afap_log, table, 0.0, args.state_rate_hz, args.measure, dashboard=False)
     afap_runs.append((f"one process, {first}, no dashboard", cores,
                       lambda: run_in_process(afap_bare, first, afap_s, afap_s * 10 + 120, cores=cores)))
+    if args.skip_in_process:
+        live_runs, afap_runs = [], []
     if not args.skip_processes:
         node_executors = [executor for executor in executors if executor != "multi"]
         live_runs += [(f"across processes, {executor}",
@@ -721,6 +737,14 @@ def main(argv=None) -> int:
                            dashboard=True, executor=executor))
                       for executor in node_executors
                       for n in (sorted({1, cores}) if executor == first else (cores,))]
+        # The node processes' transport and allocator (process_graph.node_environment) against
+        # Fast DDS's and glibc's defaults, in the same run.
+        untuned = f"across processes, {first}, {UNTUNED}"
+        live_runs.append((untuned, lambda: run_across_processes(live_params, live_s, live_s * 3 + 60,
+                                                                work / "live_untuned", executor=first, tuned=False)))
+        afap_runs.append((untuned, cores, lambda: run_across_processes(
+            afap_params, afap_s, afap_s * 10 + 120, work / "afap_untuned", cores=cores, dashboard=True,
+            executor=first, tuned=False)))
     lat_rows, speed_rows, speedups, breakdowns = [], [], {}, []
     for label, run in live_runs:
         print(f"live, {label} ...", flush=True)
@@ -749,6 +773,8 @@ def main(argv=None) -> int:
     print(f"machine: {machine()}; load average at the start {load_before[0]:.2f} {load_before[1]:.2f} "
           f"{load_before[2]:.2f}")
     print(f"parameter files and node logs: {work}")
+    print(f"node processes' environment (bogie_bringup.process_graph.node_environment; rows '{UNTUNED}': without "
+          f"the last two): {node_settings()}")
     print(f"fatigue_node publish_rate_hz = {args.state_rate_hz:g}; no recorder; first {WARMUP_S:g} s of each live "
           f"run not counted; live runs {live_s:g} s of forces paced at 1x")
     print()

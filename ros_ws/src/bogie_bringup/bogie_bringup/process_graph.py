@@ -15,7 +15,9 @@ waits for its own subscribers (``wait_for_subscribers``), so no block goes out b
 every hop is connected. End: SIGINT to every process, source first (the fatigue node writes
 its checkpoint, the recorder closes its bag); a process that failed is an error naming its
 log. The runner's own node (the caller's, e.g. ``monitor.GraphMonitor``) lives in
-``context`` and is spun by ``executor``, as with ``Graph``.
+``context`` and is spun by ``executor``, as with ``Graph``. The node processes run in
+:func:`node_environment` (one BLAS thread; Fast DDS over shared memory with a segment that
+takes a stress block whole; fixed glibc malloc thresholds).
 """
 from __future__ import annotations
 
@@ -33,11 +35,13 @@ import yaml
 from bogie_common import topics
 from bogie_common.node_main import GRAPH_EXECUTOR, localhost_discovery_by_default
 
+from .allocator import GLIBC_TUNABLES
 from .graph import CHAIN_NODES, FiniteRun, GraphConfigError, chain_overrides, executor_for, node_names_in
 from .graph_counters import SOURCES, chain_node, matched_key
 
 START_TIMEOUT_S = 300.0    # for every node process to report (imports, numba compiling on a cold start, DDS)
 STOP_TIMEOUT_S = 20.0      # for a process to end after SIGINT (checkpoint, bag summary)
+LOCAL_TRANSPORT_PROFILE = "fastdds_local.xml"   # in the package's share/config
 
 
 def ros_argument(name: str, value) -> list[str]:
@@ -46,13 +50,46 @@ def ros_argument(name: str, value) -> list[str]:
     return ["-p", f"{name}:={text.removesuffix('...').strip()}"]
 
 
+def local_transport_profile() -> Path:
+    """The Fast DDS profile of a graph on one computer (``config/fastdds_local.xml``: shared
+    memory only, a 32 MiB segment), as installed with the package."""
+    from ament_index_python.packages import get_package_share_directory
+
+    return Path(get_package_share_directory("bogie_bringup")) / "config" / LOCAL_TRANSPORT_PROFILE
+
+
+def node_environment(environ: dict, tuned: bool = True) -> dict:
+    """The environment of the node processes: ``environ`` with, where it does not set them,
+
+    * ``OPENBLAS_NUM_THREADS=1``: the kernels share their channels over their own threads
+      (``threads``), and an idle OpenBLAS worker spins on a core for a while after every matrix
+      product (the thesis measure's superposition), taking it from the other node processes;
+    * with ``tuned`` (the default; False: Fast DDS's and glibc's own defaults, for comparison):
+      ``GLIBC_TUNABLES`` with fixed malloc thresholds (``allocator``: a received 0.8 MB stress
+      block no longer faults its pages in) and, while discovery stays on this computer
+      (``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``) and neither ``FASTRTPS_DEFAULT_PROFILES_FILE``
+      nor ``FASTDDS_BUILTIN_TRANSPORTS`` is set, the shared-memory profile
+      (:func:`local_transport_profile`: stress blocks go whole, not in 64 kB fragments).
+      bench/bench_graph.py measures both against the defaults in one run.
+    """
+    env = dict(environ)
+    env.setdefault("OPENBLAS_NUM_THREADS", "1")
+    if tuned:
+        env.setdefault("GLIBC_TUNABLES", GLIBC_TUNABLES)
+        own_transport = {"FASTRTPS_DEFAULT_PROFILES_FILE", "FASTDDS_BUILTIN_TRANSPORTS"} & set(env)
+        if env.get("ROS_AUTOMATIC_DISCOVERY_RANGE") == "LOCALHOST" and not own_transport:
+            env["FASTRTPS_DEFAULT_PROFILES_FILE"] = str(local_transport_profile())
+    return env
+
+
 class ProcessGraph(FiniteRun):
     """The nodes of one configuration, one process each; ``run()`` to the end as ``Graph.run``
-    (``FiniteRun``), on the counters the node processes publish."""
+    (``FiniteRun``), on the counters the node processes publish; ``tuned``: the node processes'
+    environment of :func:`node_environment`."""
 
     def __init__(self, config_path, domain_id: int | None = None, overrides: dict | None = None,
                  extra_nodes: tuple[str, ...] = (), log_dir: Path | None = None, executor: str = GRAPH_EXECUTOR,
-                 bogies: tuple[str, ...] = ()):
+                 bogies: tuple[str, ...] = (), tuned: bool = True):
         import rclpy
         from rclpy.context import Context
 
@@ -74,12 +111,8 @@ class ProcessGraph(FiniteRun):
         self.log_dir = Path(log_dir) if log_dir is not None else Path(tempfile.mkdtemp(prefix="bogie_processes_"))
         self.log_dir.mkdir(parents=True, exist_ok=True)
         localhost_discovery_by_default()      # before the environment is copied: the nodes run with it
-        self.env = dict(os.environ, **({"ROS_DOMAIN_ID": str(domain_id)} if domain_id is not None else {}))
-        # One BLAS thread per node process unless the environment says otherwise: the kernels
-        # share their channels over their own threads (``threads``), and an idle OpenBLAS
-        # worker spins on a core for a while after every matrix product (the thesis measure's
-        # superposition), taking it from the other node processes.
-        self.env.setdefault("OPENBLAS_NUM_THREADS", "1")
+        self.env = node_environment(dict(os.environ, **({"ROS_DOMAIN_ID": str(domain_id)} if domain_id is not None
+                                                        else {})), tuned=tuned)
         self.context = Context()
         rclpy.init(context=self.context, **({"domain_id": domain_id} if domain_id is not None else {}))
         self.executor = make_executor(executor_for(executor, ()), self.context)

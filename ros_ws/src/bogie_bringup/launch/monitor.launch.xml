@@ -23,6 +23,16 @@
        description="unit-stress table (npz) of stress_node: bogie fe build writes the built-in model's to build/fe/"/>
   <arg name="record" default="true" description="record the bogie topics and /diagnostics to an MCAP bag"/>
   <arg name="dashboard" default="false" description="also serve the live dashboard (http://127.0.0.1:8765/)"/>
+  <arg name="local_transport" default="true"
+       description="Fast DDS over shared memory only, 32 MiB segments (config/fastdds_local.xml; a FASTRTPS_DEFAULT_PROFILES_FILE of your own wins), as bogie run's node processes: stress blocks go whole, not in 64 kB fragments; false for a graph spread over computers"/>
+
+  <!-- As bogie run's node processes (process_graph.node_environment; your own values win): the
+       transport above, and glibc malloc thresholds fixed so that received blocks of 0.8-8 MB
+       reuse the heap instead of faulting fresh pages in (bogie_bringup.allocator). -->
+  <set_env name="FASTRTPS_DEFAULT_PROFILES_FILE" if="$(var local_transport)"
+           value="$(env FASTRTPS_DEFAULT_PROFILES_FILE $(find-pkg-share bogie_bringup)/config/fastdds_local.xml)"/>
+  <set_env name="GLIBC_TUNABLES"
+           value="$(env GLIBC_TUNABLES glibc.malloc.mmap_threshold=33554432:glibc.malloc.trim_threshold=67108864)"/>
 
   <group>
     <push-ros-namespace namespace="$(var namespace)"/>

@@ -18,6 +18,16 @@
   <arg name="table_path" description="unit-stress table (npz) of both stress nodes (the same frame)"/>
   <arg name="record" default="true" description="record both bogies' topics and /diagnostics to one MCAP bag"/>
   <arg name="dashboard" default="false" description="serve the live dashboard of both bogies"/>
+  <arg name="local_transport" default="true"
+       description="Fast DDS over shared memory only, 32 MiB segments (config/fastdds_local.xml; a FASTRTPS_DEFAULT_PROFILES_FILE of your own wins), as bogie run's node processes: stress blocks go whole, not in 64 kB fragments; false for a graph spread over computers"/>
+
+  <!-- As bogie run's node processes (process_graph.node_environment; your own values win): the
+       transport above, and glibc malloc thresholds fixed so that received blocks of 0.8-8 MB
+       reuse the heap instead of faulting fresh pages in (bogie_bringup.allocator). -->
+  <set_env name="FASTRTPS_DEFAULT_PROFILES_FILE" if="$(var local_transport)"
+           value="$(env FASTRTPS_DEFAULT_PROFILES_FILE $(find-pkg-share bogie_bringup)/config/fastdds_local.xml)"/>
+  <set_env name="GLIBC_TUNABLES"
+           value="$(env GLIBC_TUNABLES glibc.malloc.mmap_threshold=33554432:glibc.malloc.trim_threshold=67108864)"/>
 
   <node pkg="bogie_dynamics" exec="dynamics_node" name="dynamics_node">
     <param from="$(var params_file)"/>
@@ -31,6 +41,7 @@
       <arg name="record" value="false"/>
       <arg name="params_file" value="$(var params_file)"/>
       <arg name="table_path" value="$(var table_path)"/>
+      <arg name="local_transport" value="$(var local_transport)"/>
     </include>
   </group>
   <group>
@@ -40,6 +51,7 @@
       <arg name="record" value="false"/>
       <arg name="params_file" value="$(var params_file)"/>
       <arg name="table_path" value="$(var table_path)"/>
+      <arg name="local_transport" value="$(var local_transport)"/>
     </include>
   </group>
 

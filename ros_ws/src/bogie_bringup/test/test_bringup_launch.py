@@ -1,14 +1,16 @@
 """The XML launch files, checked without ros2 launch (not installable from PyPI here).
 
 A small reader evaluates launch/*.launch.xml the way launch_ros would for the substitutions
-and actions they use (arg, group, push-ros-namespace, include, node, param; $(var),
-$(find-pkg-share), $(equals), if/unless); anything else fails the test so the reader grows
-with the files. For each scenario (argument values) it checks that every node's package and
-executable is an installed entry point (lib/<package>/<exec> of the package's prefix, what
-launch runs), that every parameter file exists, and then builds each node in-process with
-the same namespace, name and parameter file: every parameter the file's section for that
-node and the launch file's own <param> set must be declared by the node and must reach it
-(a section that does not match the node's namespace is caught).
+and actions they use (arg, group, push-ros-namespace, include, node, param, set_env (scoped
+by its group); $(var), $(find-pkg-share), $(equals), $(env NAME default), if/unless);
+anything else fails the test so the reader grows with the files. For each scenario
+(argument values) it checks that every node's package and executable is an installed entry
+point (lib/<package>/<exec> of the package's prefix, what launch runs), that every
+parameter file exists, and then builds each node in-process with the same namespace, name
+and parameter file: every parameter the file's section for that node and the launch file's
+own <param> set must be declared by the node and must reach it (a section that does not
+match the node's namespace is caught). Every launched node gets the environment ``bogie
+run`` gives its node processes.
 """
 from __future__ import annotations
 
@@ -44,13 +46,16 @@ class LaunchedNode:
     namespace: str
     params_files: list[str] = field(default_factory=list)
     params: dict = field(default_factory=dict)
+    env: dict = field(default_factory=dict)   # what the launch file's set_env actions set for it
 
 
 class LaunchReader:
     """Evaluates a launch file's actions into the nodes it would start."""
 
-    def __init__(self):
+    def __init__(self, environ: dict | None = None):
         self.nodes: list[LaunchedNode] = []
+        self.environ = dict(os.environ if environ is None else environ)   # what $(env ...) reads
+        self.env: dict = {}   # set by set_env in the current scope
 
     def substitute(self, text: str, args: dict) -> str:
         def one(match):
@@ -64,6 +69,9 @@ class LaunchReader:
             if kind == "equals":
                 left, right = rest.split()
                 return "true" if left == right else "false"
+            if kind == "env":
+                name, _, default = rest.partition(" ")
+                return {**self.environ, **self.env}.get(name, default.strip())
             raise AssertionError(f"substitution $({kind} ...) is not understood by this test: extend LaunchReader")
 
         previous = None
@@ -101,7 +109,11 @@ class LaunchReader:
             if element.tag == "arg" or not self.enabled(element, args):
                 continue
             if element.tag == "group":
+                outer = dict(self.env)
                 self._actions(element, path, args, namespace)
+                self.env = outer
+            elif element.tag == "set_env":
+                self.env[element.get("name")] = self.substitute(element.get("value"), args)
             elif element.tag == "push-ros-namespace":
                 pushed = self.substitute(element.get("namespace"), args)
                 namespace = (pushed if pushed.startswith("/") else f"{namespace}/{pushed}").rstrip("/")
@@ -116,7 +128,8 @@ class LaunchReader:
         return namespace
 
     def _node(self, element, args, namespace) -> LaunchedNode:
-        node = LaunchedNode(element.get("pkg"), element.get("exec"), element.get("name"), namespace or "/")
+        node = LaunchedNode(element.get("pkg"), element.get("exec"), element.get("name"), namespace or "/",
+                            env=dict(self.env))
         for param in element.findall("param"):
             if "from" in param.attrib:
                 node.params_files.append(self.substitute(param.get("from"), args))
@@ -125,8 +138,8 @@ class LaunchReader:
         return node
 
 
-def launched(name: str, **given) -> list[LaunchedNode]:
-    return LaunchReader().read(LAUNCH_DIR / name, given)
+def launched(name: str, environ: dict | None = None, **given) -> list[LaunchedNode]:
+    return LaunchReader(environ).read(LAUNCH_DIR / name, given)
 
 
 def console_script(package: str, executable: str) -> str:
@@ -234,3 +247,26 @@ def test_the_check_catches_an_undeclared_parameter_and_a_section_of_another_name
 def test_launch_files_are_installed():
     share = Path(get_package_share_directory("bogie_bringup")) / "launch"
     assert sorted(p.name for p in share.glob("*.launch.xml")) == sorted(p.name for p in LAUNCH_DIR.glob("*.launch.xml"))
+
+
+@pytest.mark.parametrize("name", ["monitor.launch.xml", "two_bogies.launch.xml"])
+def test_every_launched_node_gets_the_graph_runners_transport_and_allocator_unless_the_user_set_their_own(name):
+    """As ``bogie run``'s node processes (``process_graph.node_environment``): the installed
+    shared-memory profile and the allocator's GLIBC_TUNABLES; a user's own values win, and
+    ``local_transport:=false`` leaves Fast DDS's defaults."""
+    from bogie_bringup.allocator import GLIBC_TUNABLES
+    from bogie_bringup.process_graph import local_transport_profile, node_environment
+
+    bare = {k: v for k, v in os.environ.items() if k not in ("FASTRTPS_DEFAULT_PROFILES_FILE", "GLIBC_TUNABLES")}
+    runner = node_environment({**bare, "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST"})
+    for node in launched(name, environ=bare, table_path="t.npz"):
+        assert node.env == {key: runner[key] for key in ("FASTRTPS_DEFAULT_PROFILES_FILE", "GLIBC_TUNABLES")}, node
+    profile = local_transport_profile()
+    assert runner["FASTRTPS_DEFAULT_PROFILES_FILE"] == str(profile) and runner["GLIBC_TUNABLES"] == GLIBC_TUNABLES
+    shm = ET.parse(profile).getroot().find(".//{*}transport_descriptor")
+    assert shm.findtext("{*}type") == "SHM" and int(shm.findtext("{*}segment_size")) >= 8 * 1000 * 1000 * 2
+    own = {**bare, "FASTRTPS_DEFAULT_PROFILES_FILE": "/etc/mine.xml", "GLIBC_TUNABLES": "glibc.malloc.arena_max=2"}
+    for node in launched(name, environ=own, table_path="t.npz"):
+        assert node.env == {key: own[key] for key in ("FASTRTPS_DEFAULT_PROFILES_FILE", "GLIBC_TUNABLES")}
+    for node in launched(name, environ=bare, table_path="t.npz", local_transport="false"):
+        assert node.env == {"GLIBC_TUNABLES": GLIBC_TUNABLES}, node

@@ -31,37 +31,20 @@ with ``--nthreads 1`` (README).
 """
 from __future__ import annotations
 
-import ctypes
-import ctypes.util
 import tempfile
 import time
 from pathlib import Path
 
 from distributed import WorkerPlugin
 
+from ..allocator import allocate_like_a_plain_process
+
 #: Environment of the embedded cluster's worker processes (on top of Dask's own).
 WORKER_ENV = {"NUMBA_NUM_THREADS": "1"}
-#: glibc mallopt(3) parameters: the largest mmap threshold the dynamic rule reaches on a
-#: 64-bit machine (DEFAULT_MMAP_THRESHOLD_MAX) and the trim threshold it pairs with it.
-M_TRIM_THRESHOLD, M_MMAP_THRESHOLD = -1, -3
-MMAP_THRESHOLD_BYTES = 32 << 20
-TRIM_THRESHOLD_BYTES = 2 * MMAP_THRESHOLD_BYTES
 #: Samples of the warm-up bag (blocks of :data:`WARM_BLOCK`): a few blocks, so that both the
 #: first push and a later one run.
 WARM_SAMPLES, WARM_BLOCK = 40, 10
 PROFILER_CALLBACKS = ("profile", "profile-cycle")
-
-
-def allocate_like_a_plain_process() -> bool:
-    """Fixed glibc thresholds in place of the ones Dask's nanny set (see the module
-    docstring); False where the C library has no ``mallopt`` (not glibc)."""
-    name = ctypes.util.find_library("c")
-    try:
-        mallopt = ctypes.CDLL(name).mallopt
-    except (OSError, AttributeError, TypeError):
-        return False
-    return bool(mallopt(M_MMAP_THRESHOLD, MMAP_THRESHOLD_BYTES)) and bool(mallopt(M_TRIM_THRESHOLD,
-                                                                                  TRIM_THRESHOLD_BYTES))
 
 
 def stop_profiler(worker) -> list[str]:
