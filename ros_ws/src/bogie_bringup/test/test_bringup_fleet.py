@@ -1,6 +1,7 @@
 """bogie fleet on a real dask LocalCluster (2 worker processes) against a serial count of the
 same bags: the whole history of each bogie in one StreamingRainflow; incremental ledger
 against a full recount; corrupt, truncated and foreign bags; a worker killed mid-job."""
+import json
 import os
 import signal
 from pathlib import Path
@@ -12,7 +13,7 @@ import yaml
 from bogie_bringup.fleet import synthetic
 from bogie_bringup.fleet.engine import join_to_state, make_cluster, run, tree
 from bogie_bringup.fleet.inputs import expand, identify
-from bogie_bringup.fleet.ledger import Ledger
+from bogie_bringup.fleet.ledger import Ledger, settings_of
 from bogie_bringup.fleet.work import StressSetup, count_bag
 from bogie_bringup.life_cli import fatigue_monitor
 from bogie_recording.bag_reader import read_messages
@@ -108,13 +109,13 @@ def test_incremental_ledger_equals_full_recount(fleet, small_table, tmp_path):
     first = [str(b) for (v, g) in BAGS for b in unit_bags(bags, v, g, (0, 1))]
     done = run(client, first, setup, monitor, ledger)
     hotspots = (setup.table().element_ids, setup.table().point_labels, setup.table().labels())
-    ledger.write({"model_hash": monitor.model.parameter_hash(), "stress_setup": setup.digest()}, done.states,
-                 done.counted, done.errors, hotspots, monitor.critical_damage)
+    ledger.write(settings_of(setup, monitor), done.states, done.counted, done.errors, hotspots,
+                 monitor.critical_damage)
     later = [str(b) for (v, g) in BAGS for b in unit_bags(bags, v, g, (1, 2))]   # one already counted
     more = run(client, later, setup, monitor, ledger)
     assert sorted(Path(b).name for b in more.skipped) == ["V1_leading_1", "V2_trailing_1"]
-    rows = ledger.write({"model_hash": monitor.model.parameter_hash(), "stress_setup": setup.digest()},
-                        more.states, more.counted, more.errors, hotspots, monitor.critical_damage)
+    rows = ledger.write(settings_of(setup, monitor), more.states, more.counted, more.errors, hotspots,
+                        monitor.critical_damage)
     for (vehicle, bogie), runs in BAGS.items():
         unit = f"{vehicle}/{bogie}"
         reference = serial(unit_bags(bags, vehicle, bogie, runs), setup, monitor)
@@ -131,6 +132,14 @@ def test_incremental_ledger_equals_full_recount(fleet, small_table, tmp_path):
     changed = StressSetup(setup.table_path, (), "von_mises")
     recount = run(client, [str(bags / "V1_leading_0")], changed, monitor, ledger)
     assert "full recount" in recount.messages[0] and not recount.skipped
+    # and so do bag digests of another kind (a ledger written before inputs.DIGEST_KIND)
+    settings = json.loads((ledger.dir / "settings.json").read_text())
+    del settings["bag_digest"]
+    (ledger.dir / "settings.json").write_text(json.dumps(settings))
+    recount = run(client, [str(bags / "V1_leading_1")], setup, monitor, ledger)
+    assert recount.messages[0].endswith("the kind of bag digest differs from the ledger's: counting every given bag "
+                                        "again (a full recount; bags not given now leave the ledger)")
+    assert not recount.skipped and list(recount.states) == ["V1/leading"]
 
 
 def test_killed_worker_is_retried_with_the_same_result(fleet, small_table):

@@ -122,11 +122,12 @@ def run(client, inputs: list[str], setup: StressSetup, monitor, ledger: Ledger |
     stored, counted = {}, {}
     if ledger is not None and not recount:
         old = ledger.settings()
-        if old and (old.get("model_hash"), old.get("stress_setup")) != (settings["model_hash"],
-                                                                          settings["stress_setup"]):
-            what = "fatigue model" if old.get("model_hash") != settings["model_hash"] else "stress table or points"
-            result.messages.append(f"{ledger.dir}: the {what} differs from the ledger's: counting every given bag "
-                                   f"again (a full recount; bags not given now leave the ledger)")
+        changed = [what for key, what in (("model_hash", "fatigue model"), ("stress_setup", "stress table or points"),
+                                          ("bag_digest", "kind of bag digest"))
+                   if old.get(key) != settings[key]]
+        if old and changed:
+            result.messages.append(f"{ledger.dir}: the {changed[0]} differs from the ledger's: counting every given "
+                                   f"bag again (a full recount; bags not given now leave the ledger)")
         elif old:
             stored, counted = ledger.states(model), ledger.counted()
     listed = expand(inputs)
@@ -159,7 +160,7 @@ def run(client, inputs: list[str], setup: StressSetup, monitor, ledger: Ledger |
     for duplicate in sorted(copies, key=lambda i: order[i.bag]):
         first = units[kept[duplicate.digest]][duplicate.digest][0]
         result.skipped.append(duplicate.bag)
-        result.messages.append(f"{duplicate.bag}: the same bytes as {first.bag} (SHA-256 "
+        result.messages.append(f"{duplicate.bag}: the same bytes as {first.bag} (digest "
                                f"{duplicate.digest[:12]}...): counted once")
     other_table = sorted((i.bag for bags in units.values() for i, _ in bags.values()
                           if i.table_digest and i.table_digest != table_digest), key=order.get)

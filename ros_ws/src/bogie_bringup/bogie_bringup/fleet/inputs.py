@@ -7,8 +7,10 @@ a manifest the identity comes from the bag itself: the recorder writes ``vehicle
 ``bogie`` and ``table_digest`` into ``metadata.yaml``'s ``custom_data`` and into an MCAP
 metadata record named ``bogie_fleet`` (:data:`IDENTITY_RECORD`); a bag without them is
 vehicle ``unknown``, bogie = the force blocks' ``header.frame_id``.  The start time is
-then the first force block's stamp.  The digest is the SHA-256 of the bag's files in
-order: a bag copied or renamed is still the same bag, one with other content is not.
+then the first force block's stamp.  The digest (:func:`bag_digest`) is a SHA-256 of the
+bag's files in order, each chunk's compressed records standing in by the CRC-32 of their
+uncompressed bytes that the chunk carries: a bag copied or renamed is still the same bag,
+one with other content is not.
 """
 from __future__ import annotations
 
@@ -16,6 +18,7 @@ import csv
 import glob
 import hashlib
 import os
+import struct
 from dataclasses import dataclass
 from datetime import datetime, timezone
 from pathlib import Path
@@ -24,6 +27,13 @@ from bogie_recording.bag_reader import (IDENTITY_RECORD, METADATA_FILE, Recordin
                                        read_messages, read_metadata)
 
 IDENTITY_KEYS = ("vehicle", "bogie", "table_digest")
+#: What :func:`bag_digest` computes (the ledger keeps it: digests of another kind force a recount).
+DIGEST_KIND = "sha256 of the mcap files, chunk records by their crc-32, v1"
+MCAP_MAGIC = b"\x89MCAP0\r\n"
+_RECORD_HEAD = struct.Struct("<BQ")           # opcode, content length
+_CHUNK_HEAD = struct.Struct("<QQQII")         # start and end time, uncompressed size and CRC-32, compression's length
+_CHUNK_OPCODE = 0x06
+_READ = 1 << 22
 FORCE_TOPIC = "/bogie/forces"
 UNKNOWN = "unknown"
 
@@ -133,13 +143,67 @@ def parse_time_ns(text: str) -> int:
 
 
 def bag_digest(bag: str) -> str:
-    """SHA-256 of the bag's MCAP files, in order."""
-    digest = hashlib.sha256()
+    """The bag's identity: SHA-256 of :data:`DIGEST_KIND`, then per MCAP file (in order) its
+    size and its bytes, less the compressed records of each chunk that carries the CRC-32 of
+    its uncompressed records (that CRC, in the chunk's header, is hashed in their place).
+
+    What a fleet run needs of it: equal bytes give equal digests (a bag copied, renamed,
+    given twice, is counted once), and two recordings do not share one: every other byte
+    is hashed (headers, schemas, channels, message indexes, the summary with each chunk's
+    time range, offsets and sizes, metadata, attachments), and chunks of equal place, size
+    and time range would have to carry equal CRC-32s of different records. A chunk's
+    records are most of a bag, and SHA-256 (~280 MB/s here) cost 40 % of counting the
+    demo's 10 kHz bag; the chunk headers are read, the records skipped. Records damaged
+    after the CRC was written do not change the digest: the count task's CRC check refuses
+    them (a bag error), so a damaged copy of a counted bag is skipped, not counted twice.
+    A chunk without a CRC (0: its writer made none), a file that is not MCAP or is cut
+    short within a record: those bytes are hashed as they are.
+    """
+    digest = hashlib.sha256(DIGEST_KIND.encode())
     for path in bag_files(bag):
         with open(path, "rb") as stream:
-            while chunk := stream.read(1 << 22):
-                digest.update(chunk)
+            size = os.fstat(stream.fileno()).st_size
+            digest.update(size.to_bytes(8, "little"))
+            _hash_mcap(stream, size, digest)
     return digest.hexdigest()
+
+
+def _hash_mcap(stream, size: int, digest) -> None:
+    """Hash ``stream``'s ``size`` bytes into ``digest`` as :func:`bag_digest` says. Every
+    choice (skip a chunk's records or not) is made from bytes already hashed, so equal
+    hashed streams mean files of the same layout with equal CRCs where records were skipped."""
+    head = stream.read(len(MCAP_MAGIC))
+    digest.update(head)
+    at = len(head)
+    if head == MCAP_MAGIC:
+        while at + _RECORD_HEAD.size <= size:
+            record = stream.read(_RECORD_HEAD.size)
+            opcode, length = _RECORD_HEAD.unpack(record)
+            digest.update(record)
+            at += _RECORD_HEAD.size
+            end = at + length
+            if end > size:                  # cut short within this record: the rest as it is
+                break
+            if opcode == _CHUNK_OPCODE and length >= _CHUNK_HEAD.size:
+                fixed = stream.read(_CHUNK_HEAD.size)
+                *_, crc, name_length = _CHUNK_HEAD.unpack(fixed)
+                digest.update(fixed)
+                at += _CHUNK_HEAD.size
+                if crc and at + name_length + 8 <= end:
+                    named = stream.read(name_length + 8)      # compression, records' length
+                    digest.update(named)
+                    at = stream.seek(end)   # the records: their CRC is hashed
+                    continue
+            _hash_bytes(stream, end - at, digest)
+            at = end
+    _hash_bytes(stream, size - at, digest)
+
+
+def _hash_bytes(stream, n: int, digest) -> None:
+    """Hash the next ``n`` bytes of ``stream`` (or up to its end)."""
+    while n > 0 and (data := stream.read(min(n, _READ))):
+        digest.update(data)
+        n -= len(data)
 
 
 def recorded_identity(bag: str) -> dict:

@@ -6,13 +6,15 @@ Layout of ``DIR``:
 * ``errors.csv`` - bags left out (bag, reason), of the last run;
 * ``bags.csv`` - the counted bags: digest, bogie, start, path;
 * ``settings.json`` - the fatigue model's parameter hash and description, the stress
-  setup's digest (table file, points, measure), the critical damage;
+  setup's digest (table file, points, measure), the critical damage, the kind of the bags'
+  digests;
 * ``state/<n>.npz`` - per bogie the counter state (``StreamingRainflow.get_state``) and its
   exposure, written with ``bogie_fatigue.checkpoint`` (atomic, versioned, model hash).
 
 A later run with new bags joins them to the stored states (``combine``): the same as a
-count of everything at once.  A model or stress setup other than the stored one makes the
-run count its bags from nothing, with a message.
+count of everything at once.  A model or stress setup other than the stored one, or bag
+digests of another kind (a ledger written before ``inputs.DIGEST_KIND``), makes the run
+count its bags from nothing, with a message.
 """
 from __future__ import annotations
 
@@ -95,9 +97,13 @@ class Ledger:
 
 
 def settings_of(setup, monitor) -> dict:
-    """What the ledger's numbers depend on: the fatigue model, the stress setup, D_crit."""
+    """What the ledger's numbers depend on: the fatigue model, the stress setup, D_crit; and
+    what its bags' digests are (``inputs.DIGEST_KIND``)."""
+    from .inputs import DIGEST_KIND
+
     model = monitor.model
     return {"model_hash": model.parameter_hash(), "model": model.parameters(), "stress_setup": setup.digest(),
+            "bag_digest": DIGEST_KIND,
             "table": setup.table_path, "measure": setup.measure, "points": list(map(str, setup.points)),
             "critical_damage": monitor.critical_damage}
 
