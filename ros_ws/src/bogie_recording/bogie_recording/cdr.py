@@ -67,14 +67,26 @@ class Message:
 
 
 @functools.lru_cache(maxsize=256)
+def message_class(field_names: tuple[str, ...]) -> type:
+    """The :class:`Message` subclass of the messages with these fields (one per field set, so
+    that its instances share their attribute keys)."""
+    return type("Message", (Message,), {})
+
+
+def attribute_setter(target: str, name: str, value: str) -> str:
+    """A line of Python source setting field ``name`` of ``target`` to ``value`` (a field
+    named by a Python keyword, which cannot be an attribute in source, through ``__dict__``)."""
+    return f"{target}.__dict__[{name!r}] = {value}" if keyword.iskeyword(name) else f"{target}.{name} = {value}"
+
+
+@functools.lru_cache(maxsize=256)
 def message_maker(field_names: tuple[str, ...]) -> Callable[..., Message]:
     """A function ``make(v0, v1, ...)`` returning a :class:`Message` with these fields (in
     this order) set to its arguments."""
     values = [f"v{i}" for i in range(len(field_names))]
-    sets = [f"    m.__dict__[{name!r}] = {value}" if keyword.iskeyword(name) else f"    m.{name} = {value}"
-            for name, value in zip(field_names, values)]
+    sets = ["    " + attribute_setter("m", name, value) for name, value in zip(field_names, values)]
     text = "\n".join([f"def make({', '.join(values)}):", "    m = new(Kind)", *sets, "    return m"])
-    names = {"new": object.__new__, "Kind": type("Message", (Message,), {})}
+    names = {"new": object.__new__, "Kind": message_class(field_names)}
     exec(compile(text, "<message maker>", "exec"), names)   # noqa: S102 (source built above)
     return names["make"]
 

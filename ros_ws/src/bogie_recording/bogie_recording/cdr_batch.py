@@ -17,23 +17,19 @@ that varies per message and are always decoded message by message.
 from __future__ import annotations
 
 import functools
-from itertools import repeat
 from typing import Any, Callable
 
 import numpy as np
 
-from .cdr import BYTE_ORDERS, ENCAPSULATION, CdrError, definition_plan, message_maker
+from .cdr import BYTE_ORDERS, ENCAPSULATION, CdrError, attribute_setter, definition_plan, message_class
 
 
 class _Node:
-    """One message type of a batched plan: its fields and the function building one message
-    from one value per field (:func:`bogie_recording.cdr.message_maker`; a string array's
-    constant tuple becomes a list per message)."""
+    """One message type of a batched plan: its fields, nested types as nodes of their own."""
 
     def __init__(self, plan: list):
         self.fields = [(name, kind, _Node(spec) if kind == "msg" else spec, length)
                        for name, kind, spec, length in plan]
-        self.make = message_maker(tuple(name for name, *_ in plan))
 
 
 def _batchable(plan: list) -> bool:
@@ -102,24 +98,90 @@ class _Layout:
         return fields, pos
 
 
-def _messages(node: _Node, fields: list, rows: np.ndarray) -> list:
-    """The messages of ``rows`` (n payloads x size bytes, a view of the chunk) for ``node``."""
-    n = rows.shape[0]
-    columns = []
+def _structure(fields: list) -> tuple:
+    """What the generated code of a layout depends on: ``fields`` without their constants
+    (the strings of a run: passed to the builder, so one builder serves every run)."""
+    return tuple((kind, None) if kind == "constant" else
+                 (kind, (id(where[0]), _structure(where[1]))) if kind == "msg" else (kind, where)
+                 for kind, where in fields)
+
+
+def _constants(fields: list) -> list:
+    """The constant values of ``fields`` in the order :func:`_builder` numbers them."""
+    found = []
     for kind, where in fields:
-        if kind == "scalar":
-            pos, dtype = where
-            columns.append(np.ascontiguousarray(rows[:, pos:pos + dtype.itemsize]).view(dtype)[:, 0].tolist())
-        elif kind == "array":
-            pos, dtype, count = where
-            columns.append(list(rows[:, pos:pos + count * dtype.itemsize].view(dtype)))
-        elif kind == "constant" and isinstance(where, tuple):
-            columns.append([list(where) for _ in range(n)])
-        elif kind == "constant":
-            columns.append(repeat(where, n))
-        else:
-            columns.append(_messages(where[0], where[1], rows))
-    return list(map(node.make, *columns))
+        if kind == "constant":
+            found.append(where)
+        elif kind == "msg":
+            found.extend(_constants(where[1]))
+    return found
+
+
+def _builder(node: _Node, fields: list) -> Callable[[np.ndarray, list], list]:
+    """A function ``build(rows, constants) -> [message, ...]`` of the messages of ``rows`` (n
+    payloads x size bytes, a view of the chunk) with the layout ``fields`` of ``node``
+    (``constants``: :func:`_constants` of them), generated as Python source like
+    :func:`bogie_recording.cdr.decoder_for`'s decoders, for the group:
+
+    * every scalar field, nested ones included, is a field of one structured dtype over the
+      rows (its offset the field's), read as one column each (``tolist``);
+    * every array field is one ``(n, count)`` view of the rows, its rows the messages' arrays;
+    * one loop builds the messages, each nested message made and its attributes set in line
+      (strings shared, a string array a new list per message).
+
+    Against a column of messages per nested type, each made by a call per message (what
+    this replaced), the loop takes about half the Python work per message, which is most
+    of what a chunk of 5 kB force blocks costs above its decompression."""
+    scalars: list[tuple[int, np.dtype]] = []
+    names: dict[str, Any] = {"new": object.__new__, "list_": list}
+    before: list[str] = []
+    body: list[str] = []
+    columns: list[str] = []
+    counter = iter(range(1 << 30))
+
+    def const(value) -> str:
+        name = f"k{next(counter)}"
+        names[name] = value
+        return name
+
+    def emit(node: _Node, fields: list) -> str:
+        target = f"m{next(counter)}"
+        sets = []
+        for (name, *_), (kind, where) in zip(node.fields, fields):
+            if kind == "scalar":
+                value = f"s{len(scalars)}"
+                scalars.append(where)
+                columns.append(value)
+            elif kind == "array":
+                pos, dtype, count = where
+                value = f"a{next(counter)}"
+                before.append(f"{value}_ = list_(rows[:, {pos}:{pos + count * dtype.itemsize}].view({const(dtype)}))")
+                columns.append(value)
+            elif kind == "constant":
+                value = f"c{len(before)}"
+                before.append(f"{value} = next(constant)")
+                if isinstance(where, tuple):
+                    value = f"list_({value})"
+            else:
+                value = emit(where[0], where[1])
+            sets.append(attribute_setter(target, name, value))
+        body.extend([f"{target} = new({const(message_class(tuple(n for n, *_ in node.fields)))})", *sets])
+        return target
+
+    root = emit(node, fields)
+    if scalars:
+        span = max(pos + dtype.itemsize for pos, dtype in scalars)
+        record = np.dtype({"names": [f"f{i}" for i in range(len(scalars))], "formats": [d for _, d in scalars],
+                           "offsets": [pos for pos, _ in scalars], "itemsize": span})
+        before.insert(0, f"record = rows[:, :{span}].view({const(record)})[:, 0]")
+        before.extend(f"s{i}_ = record['f{i}'].tolist()" for i in range(len(scalars)))
+    loop = (f"for {', '.join(columns)}, in zip({', '.join(c + '_' for c in columns)}):" if columns
+            else "for _ in range(len(rows)):")
+    text = "\n".join(["def build(rows, constants):", "    constant = iter(constants)",
+                      *("    " + line for line in before), "    out = []", "    append = out.append",
+                      "    " + loop, *("        " + line for line in body), f"        append({root})", "    return out"])
+    exec(compile(text, "<batch builder>", "exec"), names)   # noqa: S102 (source built above)
+    return names["build"]
 
 
 class BatchDecoder:
@@ -129,8 +191,10 @@ class BatchDecoder:
         plans = {byte: definition_plan(definition, type_name, order) for byte, order in BYTE_ORDERS.items()}
         self.batchable = _batchable(plans[1])
         self.roots = {byte: (_Node(plan), BYTE_ORDERS[byte]) for byte, plan in plans.items()} if self.batchable else {}
-        # (byte order, payload size) -> (windows of shared bytes, fields): the last layout seen
+        # (byte order, payload size) -> (windows of shared bytes, builder, constants): the last layout seen
         self._layouts: dict[tuple[str, int], tuple] = {}
+        # the builder of each structure of layout (_structure): a few per type
+        self._builders: dict[tuple, Callable] = {}
 
     def __call__(self, chunk: memoryview, starts, size: int) -> list | None:
         """The messages of the payloads of ``size`` bytes at ``starts`` (a list, or a
@@ -151,11 +215,15 @@ class BatchDecoder:
                 fields, _ = layout.walk(node, ENCAPSULATION)
             except (CdrError, UnicodeDecodeError):
                 return None
-            known = self._layouts[(order, size)] = (_windows(layout.shared, rows[0]), fields)
-        windows, fields = known
+            structure = _structure(fields)
+            build = self._builders.get(structure)
+            if build is None:
+                build = self._builders[structure] = _builder(node, fields)
+            known = self._layouts[(order, size)] = (_windows(layout.shared, rows[0]), build, _constants(fields))
+        windows, build, constants = known
         if not _same(rows, windows):
             return None
-        return _messages(node, fields, rows)
+        return build(rows, constants)
 
 
 def _windows(shared: list[tuple[int, int]], first: np.ndarray, gap: int = 32) -> list[tuple]:
