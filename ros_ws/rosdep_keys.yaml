@@ -25,6 +25,7 @@ keys:
 pip_only:
   mcap: {pip: mcap, why: "the Python MCAP reader/writer; rosdistro keys only mcap_vendor (C++)"}
   zstandard: {pip: zstandard, why: "zstd frames of MCAP chunks; Debian has python3-zstandard, rosdistro no key"}
+  isal: {pip: isal, why: "CRC-32 of MCAP chunks (ISA-L, PCLMULQDQ); Debian has python3-isal, rosdistro no key"}
   llvmlite: {pip: llvmlite, why: "numba's code generator, used directly for intrinsics; python3-numba depends on it"}
   pyNastran: {pip: pyNastran, why: "OP2/BDF reader and writer; not packaged for Debian or rosdistro"}
   cpylog: {pip: cpylog, why: "pyNastran's logger (installed with pyNastran)"}

@@ -15,7 +15,7 @@
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-lz4</exec_depend>
   <exec_depend>mcap-ros2-support</exec_depend>
-  <!-- pip-only (no rosdep key): mcap zstandard -->
+  <!-- pip-only (no rosdep key): isal mcap zstandard -->
 
   <test_depend>bogie_msgs</test_depend>
   <test_depend>std_msgs</test_depend>

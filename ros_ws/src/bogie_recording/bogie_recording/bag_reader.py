@@ -33,7 +33,6 @@ import re
 import struct
 import threading
 import warnings
-import zlib
 from itertools import repeat
 from typing import Any, Iterable, Iterator, NamedTuple
 
@@ -41,6 +40,7 @@ import lz4.frame
 import numpy as np
 import yaml
 import zstandard
+from isal.isal_zlib import crc32
 from mcap.data_stream import ReadDataStream
 from mcap.exceptions import McapError
 from mcap.records import Channel, Message, Metadata, Schema
@@ -174,7 +174,7 @@ def _chunk_records(body: memoryview, zstd: zstandard.ZstdDecompressor) -> memory
         raise _Damage(f"a chunk compressed with {compression!r} (this reader knows zstd, lz4, none)")
     if len(data) != size:
         raise _Damage(f"a chunk decompresses to {len(data)} bytes, its record says {size}")
-    if crc and zlib.crc32(data) != crc:
+    if crc and crc32(data) != crc:     # ISA-L's CRC-32/IEEE (zlib's polynomial), ~5x zlib's speed
         raise _Damage("a chunk fails its CRC")
     return data if isinstance(data, memoryview) else memoryview(data)
 
