@@ -20,7 +20,8 @@ DAMAGING_SN, so equal damages are not equal zeros).  Printed side by side:
 * the demo's 10 kHz bag (``--demo-bag``, default ``bags/random_fra4_80kmh`` as ``make
   demo`` records it; without it a synthetic bag of 10 kHz forces in blocks of 1,000, as
   the demo's dynamics node publishes them, of ``--demo-seconds``): decoding, serial
-  ``bogie life`` and ``bogie fleet`` on one worker;
+  ``bogie life``, and ``bogie fleet`` on one worker against serial ``bogie life`` in turns,
+  the best of 3 each (target: the fleet at least the serial rate);
 * the whole frame [point-samples/s per core]: every point of the default table (72,448
   stress points) over ``--frame-seconds`` of one bag's forces on one thread, two ways side
   by side, in turns: the fused kernel alone (``bench_whole_frame.py``'s fused path on the
@@ -78,7 +79,7 @@ DEMO_BAG = Path("bags/random_fra4_80kmh")
 DEMO_DT_S, DEMO_BLOCK = 1e-4, 1000
 T0_NS = 1_700_000_000 * 10 ** 9
 TARGETS = {"decode_mb_s": 200.0, "x_real_time": 150.0, "point_samples_s": 1e8, "speedup": 1.7,
-           "task_vs_kernel": 0.9}
+           "task_vs_kernel": 0.9, "demo_vs_serial": 1.0}
 
 
 def load() -> str:
@@ -390,6 +391,37 @@ def fleet_lines(name: str, workers: int, inputs, setup, monitor, signal_s: float
     return result, wall, rss
 
 
+def demo_against_serial(demo: Path, config: Path, setup: StressSetup, monitor, warm_bag: str,
+                        repeats: int = 3) -> list[float]:
+    """Print the demo's bag through ``bogie fleet`` on one worker against the serial ``bogie
+    life`` path, in turns, the best of ``repeats`` each (a bag of a few seconds: the fleet's
+    fixed costs, identity and task round trips, weigh most), as x real time per core (wall
+    clock) and per CPU-second (the worker's CPU against this process's); returns the
+    worker's peak RSS."""
+    with make_cluster(1) as client:
+        prepare_workers(client, setup, monitor)
+        client.run(_warm_up, setup, monitor, warm_bag)
+        fleet, serial = (float("inf"),) * 2, (float("inf"),) * 2
+        for _ in range(repeats):
+            cpu0 = sum(client.run(_cpu_s).values())
+            started = time.perf_counter()
+            result = run(client, [str(demo)], setup, monitor, ledger=None, curves=False)
+            wall = time.perf_counter() - started
+            fleet = min(fleet, (wall, sum(client.run(_cpu_s).values()) - cpu0))
+            assert not result.errors, result.errors
+            signal_s, wall, cpu = serial_life([demo], config)
+            serial = min(serial, (wall, cpu))
+        rss = sorted(client.run(_peak_rss_mb).values())
+    x_fleet, x_serial = signal_s / fleet[0], signal_s / serial[0]
+    print(f"demo bag, {signal_s:.0f} s of signal, best of {repeats} in turns: bogie fleet on 1 worker "
+          f"{x_fleet:.0f}x real time ({signal_s / fleet[1]:.0f}x per CPU-second of the worker), serial bogie life "
+          f"{x_serial:.0f}x ({signal_s / serial[1]:.0f}x per CPU-second): fleet / serial {x_fleet / x_serial:.2f}x "
+          f"(per CPU-second {serial[1] / fleet[1]:.2f}x)   "
+          f"{verdict(x_fleet / x_serial, TARGETS['demo_vs_serial'], 'demo bag, bogie fleet (1 worker) / serial')}   "
+          f"peak RSS of the worker {rss[0]:.0f} MB   {load()}", flush=True)
+    return rss
+
+
 def whole_frame_lines(bag: Path, config: Path, frame_seconds: float, quick: bool, monitor) -> None:
     """Print the whole frame's figures (:func:`whole_frame`, :func:`whole_frame_worker`)."""
     frame = whole_frame(bag, config, frame_seconds, repeats=1 if quick else 2)
@@ -462,7 +494,7 @@ def main() -> None:
         decoding_lines("synthetic fleet", every_bag, every_bag[:1])
         decoding_lines("demo bag", [demo], [demo])
         signal_s = serial_lines("synthetic fleet", every_bag, config)
-        demo_signal_s = serial_lines("demo bag", [demo], config)
+        serial_lines("demo bag", [demo], config)
 
         monitor = fatigue_monitor(config)
         monitor.threads = 1
@@ -481,7 +513,7 @@ def main() -> None:
               f"{'met' if ledger_met else 'NOT met'} (target exact, 1e-12)", flush=True)
         SUMMARY.append(f"  {'ledger = serial (cycles exact, damage 1e-12)':<58} {worst:10.2g}   "
                        f"{'met' if ledger_met else 'NOT met'}")
-        _, _, demo_rss = fleet_lines("demo bag", 1, [str(demo)], setup, monitor, demo_signal_s, str(every_bag[0]))
+        demo_rss = demo_against_serial(demo, config, setup, monitor, str(every_bag[0]))
         print(f"memory per worker: peak RSS {max(rss):.0f} MB counting bags of {total_mb / len(every_bag):.1f} MB, "
               f"{demo_rss[0]:.0f} MB counting the {demo_mb:.0f} MB demo bag: blocks are streamed (one chunk of the "
               f"file, at most {BATCH_VALUES * 8 / 2 ** 20:.0f} MB of stress per batch), never a whole bag", flush=True)
