@@ -44,8 +44,12 @@ Configurations
   on 2 cores: the scaling.
 * the dashboard (``dashboard_node``) is part of the as-fast-as-possible runs and a thread of
   the benchmark's process asks it for ``/state.json`` every 50 ms: its response times are
-  printed (target p95 <= 100 ms); one more one-process run without it shows what its share
-  of the one process costs the graph.
+  printed (target p95 <= 100 ms); one more run in one process and one across processes
+  without it show the two modes' own costs;
+* rows "DDS + malloc defaults": across processes live and as fast as possible with the node
+  processes on Fast DDS's and glibc's own defaults, against the graph runner's transport and
+  allocator (``process_graph.node_environment``: shared memory with a segment that takes a
+  stress block whole, fixed malloc thresholds) in the same run (``--skip-untuned``: not).
 
 Besides wall time, every run reports the CPU time per block of all the graph's processes
 together (this one included, from the first publication to the end; per process across
@@ -61,6 +65,7 @@ jobs): figures are noisy; the load average is printed.
     python bench/bench_graph.py --quick --sample-rate-hz 1000   # the former workload: 1 kHz, 100 per block
     python bench/bench_graph.py --quick --block-size 250 --skip-processes   # longer blocks
     python bench/bench_graph.py --work-only    # only "Work per block" (each node's callback, no DDS)
+    python bench/bench_graph.py --quick --executors events --skip-in-process --block-size 250   # across processes
 """
 from __future__ import annotations
 
@@ -402,7 +407,7 @@ def run_in_process(params: Path, executor: str, duration_s: float, timeout_s: fl
         time_acceptance(graph.nodes["fatigue_node"], timeline)
         # The replay's clock started when it was built; the other nodes took a while to build
         # after it. Restart it so that blocks go out at 1x from now, not in a catch-up burst.
-        graph.source.t_wall0 = time.monotonic()
+        graph.source.restart_clock()
         poller = run_to_end(graph, timeout_s, graph.nodes["dashboard_node"].url if dashboard else None,
                             f"in-process {executor}", timeline)
     observer.destroy_node()  # after the executor is shut down: no callback in flight
@@ -678,6 +683,8 @@ def main(argv=None) -> int:
                         help="stress_node measure (default: the default scenario's signed_von_mises)")
     parser.add_argument("--skip-processes", action="store_true", help="only the in-process runs")
     parser.add_argument("--skip-in-process", action="store_true", help="only the runs across processes")
+    parser.add_argument("--skip-untuned", action="store_true",
+                        help=f"no rows '{UNTUNED}' (node processes on Fast DDS's and glibc's own defaults)")
     parser.add_argument("--multi", action="store_true", help="also rclpy's MultiThreadedExecutor in one process")
     parser.add_argument("--executors", default="events,single",
                         help="executors of the graph and its node processes, comma-separated (default "
@@ -737,6 +744,10 @@ def main(argv=None) -> int:
                            dashboard=True, executor=executor))
                       for executor in node_executors
                       for n in (sorted({1, cores}) if executor == first else (cores,))]
+        # Without the dashboard, beside the one process's row: the two modes' own costs.
+        afap_runs.append((f"across processes, {first}, no dashboard", cores, lambda: run_across_processes(
+            afap_bare, afap_s, afap_s * 10 + 120, work / "afap_bare", cores=cores, executor=first)))
+    if not args.skip_processes and not args.skip_untuned:
         # The node processes' transport and allocator (process_graph.node_environment) against
         # Fast DDS's and glibc's defaults, in the same run.
         untuned = f"across processes, {first}, {UNTUNED}"

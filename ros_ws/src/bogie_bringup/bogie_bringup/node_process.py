@@ -11,9 +11,9 @@ companion (``GraphCompanion``) that
 
 * publishes the node's counters (``graph_counters.node_counters``) on
   ``graph_counters.COUNTERS_TOPIC`` after every spin that changed them, with the number of
-  subscriptions matched by each of its block publishers (``matched:<topic>``) and the
-  dashboard's URL, so that the runner decides the start and the end of the run on the same
-  counters as in one process;
+  subscriptions matched by each of its block publishers (``matched:<topic>``, asked every
+  ``MATCHED_PERIOD_S``) and the dashboard's URL, so that the runner decides the start and
+  the end of the run on the same counters as in one process;
 * for the source, reads every node's counters there and holds the source back until every
   node of ``--graph`` has reported and while a hop has ``MAX_BLOCKS_IN_FLIGHT`` blocks under
   way (the in-process flow gate, across processes), and keeps the finished source's process
@@ -31,6 +31,7 @@ from __future__ import annotations
 import os
 import signal
 import sys
+import time
 
 from bogie_common.node_main import GRAPH_EXECUTOR, run_node
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
@@ -68,6 +69,12 @@ class CountersBoard:
         self.counters[msg.name] = read_counters(msg)
 
 
+#: How often the companion asks rcl how many subscriptions each block publisher has matched
+#: [s]: they change with discovery only (the runner waits for them at start), and asking
+#: after every spin took two thirds of an unchanged tick's CPU (23 of 34 us).
+MATCHED_PERIOD_S = 0.2
+
+
 class GraphCompanion:
     """Publishes ``node``'s counters; for a source also its flow gate (module docstring)."""
 
@@ -75,6 +82,7 @@ class GraphCompanion:
         self.name, self.node, self.graph = name, node, graph
         self._pub = node.create_publisher(DiagnosticStatus, COUNTERS_TOPIC, COUNTERS_PUB_QOS)
         self._last = None
+        self._matched, self._matched_due = {}, 0.0
         self.stay = name in SOURCES
         if self.stay:
             self.board = CountersBoard(node)
@@ -90,8 +98,11 @@ class GraphCompanion:
         return blocks_in_flight(counters) < MAX_BLOCKS_IN_FLIGHT
 
     def tick(self) -> None:
+        now = time.monotonic()
+        if now >= self._matched_due:
+            self._matched, self._matched_due = matched_counters(self.node), now + MATCHED_PERIOD_S
         counters = node_counters(self.name, self.node, chains_of(self.graph))
-        counters.update(matched_counters(self.node))
+        counters.update(self._matched)
         if counters != self._last:
             extra = {"url": self.node.url} if hasattr(self.node, "url") else None
             self._pub.publish(counters_message(self.name, counters, extra))

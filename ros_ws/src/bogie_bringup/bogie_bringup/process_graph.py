@@ -69,7 +69,8 @@ def node_environment(environ: dict, tuned: bool = True) -> dict:
       block no longer faults its pages in) and, while discovery stays on this computer
       (``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``) and neither ``FASTRTPS_DEFAULT_PROFILES_FILE``
       nor ``FASTDDS_BUILTIN_TRANSPORTS`` is set, the shared-memory profile
-      (:func:`local_transport_profile`: stress blocks go whole, not in 64 kB fragments).
+      (:func:`local_transport_profile`, once installed by ``make build``: stress blocks go
+      whole, not in 64 kB fragments).
       bench/bench_graph.py measures both against the defaults in one run.
     """
     env = dict(environ)
@@ -77,8 +78,9 @@ def node_environment(environ: dict, tuned: bool = True) -> dict:
     if tuned:
         env.setdefault("GLIBC_TUNABLES", GLIBC_TUNABLES)
         own_transport = {"FASTRTPS_DEFAULT_PROFILES_FILE", "FASTDDS_BUILTIN_TRANSPORTS"} & set(env)
-        if env.get("ROS_AUTOMATIC_DISCOVERY_RANGE") == "LOCALHOST" and not own_transport:
-            env["FASTRTPS_DEFAULT_PROFILES_FILE"] = str(local_transport_profile())
+        profile = local_transport_profile()
+        if env.get("ROS_AUTOMATIC_DISCOVERY_RANGE") == "LOCALHOST" and not own_transport and profile.is_file():
+            env["FASTRTPS_DEFAULT_PROFILES_FILE"] = str(profile)
     return env
 
 

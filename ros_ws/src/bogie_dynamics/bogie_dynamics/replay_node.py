@@ -21,6 +21,7 @@ block size, sequence from 0 — replaying the same log again is the same run.
 from __future__ import annotations
 
 import hashlib
+import math
 import sys
 import time
 import uuid
@@ -111,7 +112,26 @@ class ReplayNode(Node):
         self.flow_gate = None  # see DynamicsNode.flow_gate
         self.t_log0 = self.next_block.stamp_s if self.next_block else 0.0
         self.t_wall0 = time.monotonic()
-        self.timer = steady_timer(self, ASAP_TICK_S, self._tick)
+        self.timer = steady_timer(self, self._tick_period_s(), self._tick)
+
+    def _tick_period_s(self) -> float:
+        """The timer's period: paced (rate > 0), the first block's duration at that rate, so a
+        block is due when its tick fires (the log's clock and the timer start together:
+        :meth:`restart_clock`); as fast as possible, ASAP_TICK_S. A tick every ASAP_TICK_S
+        while paced cost 40 % of the replay process's CPU on blocks of 10 ms at 1x (5 ticks of
+        which 4 found nothing due, each followed by the graph runner's counters tick)."""
+        block = self.next_block
+        if self.rate > 0 and block is not None:
+            # Whole nanoseconds (rclpy's timer period), rounded up: the ticks never run ahead of
+            # the blocks' due times; each tick publishes every block that is due.
+            return max(ASAP_TICK_S, math.ceil(block.n_samples * block.sample_period_s / self.rate * 1e9) / 1e9)
+        return ASAP_TICK_S
+
+    def restart_clock(self) -> None:
+        """The log's time starts now with the first block (then the timer, so its ticks are
+        never before a block's due time)."""
+        self.t_wall0 = time.monotonic()
+        self.timer.reset()
 
     def _blocks(self):
         return read_blocks(self.path, self.block_size, self.topic, self.mapping)
@@ -133,7 +153,7 @@ class ReplayNode(Node):
     def _tick(self) -> None:
         burst = 0
         if self.sequence == 0 and self.pub.get_subscription_count() < self.wait_for_subscribers:
-            self.t_wall0 = time.monotonic()  # the log's time starts with the first block sent
+            self.restart_clock()  # the log's time starts with the first block sent
             return
         while self.next_block is not None:
             if self.flow_gate is not None and not self.flow_gate():

@@ -131,6 +131,7 @@ def test_replay_node_csv_keeps_original_stamps(ros_context, tmp_path):
     log = tmp_path / "run.csv"
     write_csv(log)
     node = ReplayNode(context=ros_context, parameter_overrides=params(file=str(log), block_size=4, rate=0.0))
+    assert node.timer.timer_period_ns == 2_000_000   # as fast as possible: ros_blocks.ASAP_TICK_S
     got = spin_collect(ros_context, node, ["/bogie/forces"], lambda g: len(g["/bogie/forces"]) >= 3)
     msgs = got["/bogie/forces"]
     assert [m.n_samples for m in msgs] == [4, 4, 2]
@@ -148,6 +149,7 @@ def test_replay_node_paces_to_the_log_time(ros_context, tmp_path):
     log = tmp_path / "slow.csv"
     write_csv(log, n=41, period=0.01)        # 0.4 s of log
     node = ReplayNode(context=ros_context, parameter_overrides=params(file=str(log), block_size=10, rate=2.0))
+    assert node.timer.timer_period_ns == 50_000_000   # a tick per block: 10 samples x 10 ms at 2x
     start = time.monotonic()
     got = spin_collect(ros_context, node, ["/bogie/forces"], lambda g: len(g["/bogie/forces"]) >= 5)
     assert len(got["/bogie/forces"]) == 5
