@@ -99,14 +99,15 @@ def ours(forces, unit, block, fm, threads, dtype=np.float64):
 class KernelClock:
     """CPU time spent inside the compiled kernels of a push (they hold no GIL), per thread:
     wraps ``_kernel.scan_reversals`` and ``_kernel.serve_events`` (the module attributes the
-    counter calls) while the ``with`` block runs. ``calls`` counts the wrapped calls and
+    counter calls) while the ``with`` block runs (``by_kernel``: the same CPU per kernel, all
+    threads). ``calls`` counts the wrapped calls and
     ``clock_s`` is the CPU cost of one reading of the clock (a system call on some VMs):
     each call's two readings put about one reading's cost inside and one outside."""
 
     KERNELS = ("scan_reversals", "serve_events")
 
     def __enter__(self):
-        self.seconds, self.calls = {}, 0
+        self.seconds, self.calls, self.by_kernel = {}, 0, dict.fromkeys(self.KERNELS, 0.0)
         t = time.thread_time()
         for _ in range(1000):
             time.thread_time()
@@ -117,11 +118,15 @@ class KernelClock:
         return self
 
     def _timed(self, fn):
+        name = fn.__name__
+
         def timed(*args):
             t = time.thread_time()
             out = fn(*args)
+            dt = time.thread_time() - t
             key = threading.get_ident()
-            self.seconds[key] = self.seconds.get(key, 0.0) + time.thread_time() - t
+            self.seconds[key] = self.seconds.get(key, 0.0) + dt
+            self.by_kernel[name] += dt
             self.calls += 1
             return out
         return timed
@@ -159,6 +164,38 @@ def serial_fraction(forces, unit, block, fm, through_monitor):
     outside = cpu - sum(clock.seconds.values()) - clock.calls * clock.clock_s
     s = max(0.0, outside / (outside + kernels))
     return s, 1.0 / (s + (1.0 - s) / 2.0)
+
+
+def phase_cpu(forces, unit, block, fm):
+    """Where one thread's CPU goes in a push, in ns per hotspot-sample (thread_time): the scan
+    (``scan_reversals``: reversals listed as events, values checked), the counting of the
+    events (``serve_events`` of a counter without a model), the damage of the closed cycles
+    (``serve_events`` with the model less without: buffering the cycles, S-N, mean stress,
+    exp/log, compensated sums) and the rest (Python, outside the kernels); also the events
+    and closed cycles per sample, and the counting's cost per event and the damage's per
+    closed cycle."""
+    n_hot = unit.shape[1]
+    out = {}
+    for label, model in (("with model", fm), ("without", None)):
+        counter = StreamingRainflow(n_hot, model=model, threads=1)
+        cpu, events = 0.0, 0
+        with KernelClock() as clock:
+            for c0 in range(0, forces.shape[0], 1000):
+                stress = forces[c0:c0 + 1000] @ unit
+                for r0 in range(0, stress.shape[0], block):
+                    t = time.thread_time()
+                    counter.push(stress[r0:r0 + block])
+                    cpu += time.thread_time() - t
+                    events += sum(shard.nev for shard in counter._shards)
+        out[label] = cpu, dict(clock.by_kernel), events, counter.cycles_counted.sum()
+    samples = n_hot * forces.shape[0]
+    cpu, kernels, events, cycles = out["with model"]
+    count_only = out["without"][1]["serve_events"]
+    damage_s = kernels["serve_events"] - count_only
+    phases = {"scan": kernels["scan_reversals"], "count": count_only, "damage": damage_s,
+              "outside": cpu - sum(kernels.values())}
+    return ({k: 1e9 * v / samples for k, v in phases.items()}, events / samples, cycles / samples,
+            1e9 * count_only / events, 1e9 * damage_s / cycles)
 
 
 def thread_breakdown(forces, unit, block, fm, threads):
@@ -297,6 +334,14 @@ def run_workload(title, forces, n_hot, n_peer, fm, rng, threads, repeats):
             s, bound = min(serial_fraction(forces, unit, block, fm, through_monitor) for _ in range(repeats))
             print(f"blocks of {block}, {path}: serial fraction s = {100 * s:.2f} % of one thread's CPU outside the "
                   f"GIL-free kernels (best of {repeats}): 2 threads at most {bound:.2f}x")
+    for block in (100, 1000):
+        ns, ev, cyc, per_event, per_cycle = min((phase_cpu(forces, unit, block, fm) for _ in range(repeats)),
+                                                key=lambda p: sum(p[0].values()))
+        print(f"blocks of {block}, one thread's CPU per hotspot-sample (best of {repeats}): "
+              + ", ".join(f"{k} {v:.2f} ns" for k, v in ns.items())
+              + f" (total {sum(ns.values()):.2f} ns); {ev:.3f} events and {cyc:.4f} closed cycles per sample: "
+              f"counting {per_event:.1f} ns per event, damage {per_cycle:.1f} ns per closed cycle; "
+              f"load {os.getloadavg()[0]:.2f}")
     if threads > 1:
         for block in (100, 1000):
             wall, kern, outside, others, waiting = thread_breakdown(forces, unit, block, fm, threads)

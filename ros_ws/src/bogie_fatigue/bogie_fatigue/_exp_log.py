@@ -12,7 +12,11 @@ compare with the C library over the whole range, subnormals included).
 Every damage value of the project (streaming, batch, residue, ``FatigueModel``) is
 computed with these two functions, scalar or vectorised alike: the same operations in
 the same order (no fused multiply-adds: numba does not contract without fastmath), so
-the results are identical either way.
+the results are identical either way.  ``scaled_exp_vec`` is ``exp`` over an array split
+into three loops (the same operations, so the same bits): one loop of the whole chain of
+dependent operations is bound by its latency (each element waits for its predecessor
+operation about 30 times; the core can overlap only as many elements as its scheduler
+holds), three shorter chains let it overlap more of them (about 1.3x faster per element).
 """
 import math
 
@@ -62,22 +66,51 @@ EXPONENT_OF_ONE = 0x3ff0000000000000
 
 
 @njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _exp_reduce(x):
+    """exp's argument reduction: x (clamped to [-746, 710]) = k ln2 + hi - lo, as (k, hi, lo)."""
+    xc = min(max(x, -746.0), 710.0)
+    k = np.int64(math.floor(xc * INV_LN2 + 0.5))
+    return k, xc - k * LN2_HI, k * LN2_LO
+
+
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _exp_reduced(hi, lo):
+    """exp(hi - lo) for |hi - lo| <= ln2 / 2, from fdlibm's rational approximation."""
+    r = hi - lo
+    t = r * r
+    c = r - t * (EXP_P1 + t * (EXP_P2 + t * (EXP_P3 + t * (EXP_P4 + t * EXP_P5))))
+    return 1.0 - ((lo - (r * c) / (2.0 - c)) - hi)
+
+
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _times_two_to(y, k):
+    """y * 2**k as two powers of two (each a normal number)."""
+    k1 = k >> 1
+    return y * _from_bits((k1 + 1023) << 52) * _from_bits((k - k1 + 1023) << 52)
+
+
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def exp(x):
     """e**x (fdlibm e_exp.c): x = k ln2 + r, |r| <= ln2 / 2, exp(r) from a rational
     approximation, times 2**k as two powers of two (each a normal number, so the scaling
     is exact until the last product, which overflows to inf or rounds into the subnormal
     range as the true value does); x is first clamped to [-746, 710], outside which the
     result is 0 or inf anyway."""
-    xc = min(max(x, -746.0), 710.0)
-    k = np.int64(math.floor(xc * INV_LN2 + 0.5))
-    hi = xc - k * LN2_HI
-    lo = k * LN2_LO
-    r = hi - lo
-    t = r * r
-    c = r - t * (EXP_P1 + t * (EXP_P2 + t * (EXP_P3 + t * (EXP_P4 + t * EXP_P5))))
-    k1 = k >> 1
-    y = 1.0 - ((lo - (r * c) / (2.0 - c)) - hi)
-    return y * _from_bits((k1 + 1023) << 52) * _from_bits((k - k1 + 1023) << 52)
+    k, hi, lo = _exp_reduce(x)
+    return _times_two_to(_exp_reduced(hi, lo), k)
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def scaled_exp_vec(x, scale, n, out, k_scratch, hi_scratch, lo_scratch):
+    """``out[i] = scale[i] * exp(x[i])`` for i < n, bit for bit, in three vectorised loops:
+    the argument reduction, the rational approximation, the scaling by 2**k (see the module
+    docstring); the scratch arrays (int64, float64, float64) hold at least n items."""
+    for i in range(n):
+        k_scratch[i], hi_scratch[i], lo_scratch[i] = _exp_reduce(x[i])
+    for i in range(n):
+        out[i] = _exp_reduced(hi_scratch[i], lo_scratch[i])
+    for i in range(n):
+        out[i] = scale[i] * _times_two_to(out[i], k_scratch[i])
 
 
 @njit(cache=True, nogil=True, error_model="numpy", inline="always")

@@ -363,9 +363,9 @@ def count_events(last_row, last_row_index, first_index, c0, c1, start, nev, ev_a
     so far.
 
     With ``keep``, closed cycles are appended to the closure buffer: ``clo_ch`` channel,
-    ``clo_r`` range, ``clo_m`` mean, ``clo_w`` count, ``clo_s`` the first point of the
-    range (for a start-point half cycle: the dropped start point, which
-    ``rainflow_combine`` keeps), with ``record`` also ``clo_i``
+    ``clo_r`` range, ``clo_m`` mean, ``clo_w`` count, ``clo_s`` for a start-point half
+    cycle the dropped start point, which ``rainflow_combine`` keeps (a full cycle's row
+    leaves it as it was: one store less per cycle), with ``record`` also ``clo_i``
     (start index, end index); ``clo_n[0]`` rows used.  Sample indices (``top_i``, ``pool_i``) are tracked
     only when ``record`` is true.  Items are served from ``start``; the return value is
     the item that could not be served (nothing of it done) because its channel's pool is
@@ -445,7 +445,8 @@ def count_events(last_row, last_row_index, first_index, c0, c1, start, nev, ev_a
                     clo_r[n_clo] = r
                     clo_m[n_clo] = 0.5 * (a + b)
                     clo_w[n_clo] = w
-                    clo_s[n_clo] = a
+                    if w == 0.5:                   # a start point dropped (rainflow_combine keeps it)
+                        clo_s[n_clo] = a
                     if record:
                         clo_i[n_clo, 0] = ia
                         clo_i[n_clo, 1] = ib
@@ -527,14 +528,15 @@ def add_damage(clo_ch, clo_r, clo_m, clo_w, n, m, dsum, dcomp):
     count) to each channel's compensated sum, in buffer order.
 
     The same arithmetic as ``cycle_damage``, in passes over chunks: the S-N segment
-    (branches) per cycle; the mean-stress correction (when linear in the mean), the
-    logarithms and the exponentials in vectorised loops (each writing an array it does
-    not read).
+    (branches: most cycles fall on one segment, so they are predicted well) per cycle; the
+    mean-stress correction (when linear in the mean), the logarithms and the exponentials
+    (``_exp_log.scaled_exp_vec``) in vectorised loops (each writing an array it does not read).
     """
     sar = np.empty(DAMAGE_CHUNK)
     ls = np.empty(DAMAGE_CHUNK)
     arg = np.empty(DAMAGE_CHUNK)
     d = np.empty(DAMAGE_CHUNK)
+    k_scratch = np.empty(DAMAGE_CHUNK, dtype=np.int64)
     for k0 in range(0, n, DAMAGE_CHUNK):
         w = min(n, k0 + DAMAGE_CHUNK) - k0
         r = clo_r[k0:k0 + w]
@@ -550,8 +552,7 @@ def add_damage(clo_ch, clo_r, clo_m, clo_w, n, m, dsum, dcomp):
             ls[k] = _exp_log.log(sar[k])
         for k in range(w):
             arg[k] = -ln_cycles(sar[k], ls[k], m[4], m[5], m[6], m[7], m[8], m[9])
-        for k in range(w):
-            d[k] = count[k] * _exp_log.exp(arg[k])
+        _exp_log.scaled_exp_vec(arg, count, w, d, k_scratch, sar, ls)   # (sar, ls: its scratch now)
         for k in range(w):
             c = clo_ch[k0 + k]
             dsum[c], dcomp[c] = _neumaier(dsum[c], dcomp[c], d[k])

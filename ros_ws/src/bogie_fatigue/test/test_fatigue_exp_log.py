@@ -50,3 +50,19 @@ def test_log_limits(x, expected):
     assert out[0] == expected
     _exp_log.log_vec(np.array([-1.0]), out)
     assert math.isnan(out[0])
+
+
+def test_scaled_exp_vec_is_count_times_exp_bit_for_bit():
+    # add_damage's three-loop exp: the same bits as count * exp(x) one by one, over the whole
+    # range (subnormal and overflowing results, the clamps), and only the first n items written
+    rng = np.random.default_rng(3)
+    x = np.concatenate([rng.uniform(-760.0, 720.0, 100_000), rng.uniform(-1.0, 1.0, 10_000),
+                        [0.0, -math.inf, math.inf, -745.2, 709.8, -708.4, 0.5 * math.log(2.0)]])
+    scale = rng.choice([0.5, 1.0, 0.75], x.size)
+    one_by_one = np.empty_like(x)
+    _exp_log.exp_vec(x, one_by_one)
+    n = x.size - 1
+    out = np.full(x.size, -1.0)
+    _exp_log.scaled_exp_vec(x, scale, n, out, np.empty(n, dtype=np.int64), np.empty(n), np.empty(n))
+    assert np.array_equal(out[:n], scale[:n] * one_by_one[:n])
+    assert out[n] == -1.0
