@@ -135,14 +135,16 @@ class _BlockNames:
     names or element ids change (the same objects are passed on while they do not)."""
 
     def __init__(self):
-        self._joined, self.element_ids, self.points, self.labels = None, [], [], []
+        self._joined, self._ids = None, np.empty(0)
+        self.element_ids, self.points, self.labels = [], [], []
 
     def of(self, msg) -> tuple[list, list[str], list[str]]:
         ids = np.asarray(msg.element_ids)
         joined = (msg.points_joined, msg.labels_joined)
-        if joined != self._joined or not np.array_equal(ids, self.element_ids):
+        if joined != self._joined or not np.array_equal(ids, self._ids):
             self.points, self.labels = hotspot_names(msg)
-            self.element_ids, self._joined = ids.tolist(), joined
+            self._ids, self._joined = ids.copy(), joined
+            self.element_ids = ids.tolist()
         return self.element_ids, self.points, self.labels
 
 
