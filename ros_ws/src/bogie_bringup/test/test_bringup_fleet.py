@@ -309,3 +309,29 @@ print(unset, fixed, faults())
     pages = 50 * (1 << 18) * 8 // 4096
     assert fixed == "True"
     assert int(unset) > 0.9 * pages and int(after) < 0.02 * pages
+
+
+def test_a_bag_the_ledger_holds_is_identified_not_counted(fleet, small_table, tmp_path, monkeypatch):
+    """The task of a bag the ledger has (or one older than its bogie's last) returns its
+    identity without a count; with a big ledger (its digests scattered to the workers once,
+    not sent with each task) the run skips the same bags and counts the same states."""
+    from bogie_bringup.fleet import engine
+    from bogie_bringup.fleet.inputs import Listed
+    from bogie_bringup.fleet.work import Known, identify_and_count
+
+    root, bags, config, client = fleet
+    setup, monitor = setup_of(config, small_table)
+    first = identify(Listed(str(bags / "V1_leading_0")))
+    for known in (Known(frozenset([first.digest])), Known(last_start_ns={first.unit: first.start_ns})):
+        assert identify_and_count(Listed(first.bag), setup, monitor, known) == (first, None)
+    identity, count = identify_and_count(Listed(first.bag), setup, monitor, Known())
+    assert identity == first and count.bags == [first] and count.counter.n_samples == 2500
+    ledger = Ledger(tmp_path / "L")
+    done = run(client, [first.bag], setup, monitor, ledger)
+    ledger.write(settings_of(setup, monitor), done.states, done.counted, done.errors,
+                 (setup.table().element_ids, setup.table().point_labels, setup.table().labels()),
+                 monitor.critical_damage)
+    monkeypatch.setattr(engine, "KNOWN_INLINE", 0)
+    more = run(client, [first.bag, str(bags / "V1_leading_1")], setup, monitor, ledger)
+    assert more.skipped == [first.bag] and not more.errors
+    assert_state_equals(more.states["V1/leading"], serial(unit_bags(bags, "V1", "leading", (0, 1)), setup, monitor))

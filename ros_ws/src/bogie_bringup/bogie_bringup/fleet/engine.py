@@ -3,15 +3,18 @@ bags of each bogie in time order by a tree of ``combine`` tasks, join that to th
 
 The graph, per bogie with bags b1 < b2 < ... < bn in time:
 
-    identify(bi) -> count_bag(bi)          one task per bag, anywhere on the cluster
+    identify_and_count(bi) -> identity(bi), count(bi)   one task per bag, anywhere on the cluster
     join(join(c1, c2), join(c3, c4)) ...   a balanced tree, left before right
     join_to_ledger(stored state, root)     on the client
 
 plus, for the plot of damage against distance, the running joins c1, c1+c2, ... (each
-one small task).  A bag's count task is submitted as soon as its identity is back (new,
-not a copy of another bag of the run, not older than the ledger's last bag of its bogie),
-so the workers never wait for the slowest identification; the trees are laid once every
-identity is known (their order needs every start time).  A bag that fails is carried up
+one small task).  A bag is counted in the task that identifies it, unless the ledger
+has it or it starts before the ledger's last bag of its bogie (``work.Known``, sent with
+the task); only its identity goes back to the client (a small task beside the count), so
+no bag waits for a round trip to the client, and the count moves only to its join.  A
+copy of another bag of the run is counted too (the work is wasted; such copies are rare)
+and left out.  The trees are laid once every identity is known (their order needs every
+start time).  A bag that fails is carried up
 its tree (``work.join``), so the root of each bogie names every bag left out.  Tasks are
 pure functions of their inputs, so a task lost with its worker is run again by Dask
 elsewhere and the result is the same.  Every worker is made ready by the
@@ -27,9 +30,9 @@ import numpy as np
 
 from bogie_fatigue.rainflow import SegmentRainflow, StreamingRainflow, combine
 
-from .inputs import BagIdentity, Listed, expand, identify
+from .inputs import BagIdentity, expand
 from .ledger import Ledger, UnitState, settings_of
-from .work import BagCount, BagFailure, StressSetup, count_bag, failures_of, file_digest, join
+from .work import BagCount, BagFailure, Known, StressSetup, failures_of, file_digest, identify_and_count, join
 from .worker import WORKER_ENV, FleetWorker
 
 
@@ -43,6 +46,10 @@ class FleetResult:
     curves: dict = field(default_factory=dict)             # unit -> (km, damage of each hotspot) after each bag
     counted: dict = field(default_factory=dict)            # digest -> bags.csv row
     messages: list = field(default_factory=list)
+
+
+#: Digests of a ledger sent inline with each bag's task; more are scattered to the workers once.
+KNOWN_INLINE = 256
 
 
 def make_cluster(workers: int | None = None, scheduler: str | None = None):
@@ -63,13 +70,6 @@ def prepare_workers(client, setup: StressSetup, monitor) -> None:
     every worker (and every worker that joins later); a no-op when it already is."""
     name = f"{FleetWorker.name}-{setup.digest()[:16]}-{monitor.model.parameter_hash()[:16]}"
     client.register_plugin(FleetWorker(setup, monitor), name=name)
-
-
-def _identify(listed: Listed):
-    try:
-        return identify(listed)
-    except (ValueError, OSError, EOFError, RuntimeError) as exc:
-        return BagFailure(listed.bag, f"{type(exc).__name__}: {exc}")
 
 
 def tree(client, items: list):
@@ -137,12 +137,13 @@ def run(client, inputs: list[str], setup: StressSetup, monitor, ledger: Ledger |
     units: dict[str, dict[str, tuple]] = {}     # unit -> digest -> (identity, count future)
     kept: dict[str, str] = {}                   # digest -> unit of the bag counted for it
     copies: list[BagIdentity] = []
-    for identity in _identities(client, listed):
+    known = Known(frozenset(counted), {unit: state.last_start_ns for unit, state in stored.items()})
+    for (identity, pair) in _identities(client, listed, setup, monitor, known):
         if isinstance(identity, BagFailure):
             result.errors.append((identity.bag, identity.reason))
-        elif identity.digest in counted:
+        elif known.counted(identity):
             result.skipped.append(identity.bag)
-        elif identity.unit in stored and identity.start_ns <= stored[identity.unit].last_start_ns:
+        elif known.too_old(identity):
             result.errors.append((identity.bag, f"starts before the last bag the ledger counted for "
                                                 f"{identity.unit}: count everything again with --recount"))
         elif identity.digest in kept:      # a copy of a bag of this run: the first in the input is counted
@@ -150,11 +151,10 @@ def run(client, inputs: list[str], setup: StressSetup, monitor, ledger: Ledger |
             first, duplicate = sorted((other, identity), key=lambda i: order[i.bag])
             copies.append(duplicate)
             if first is identity:
-                units[kept[identity.digest]][identity.digest][1].cancel()
                 del units[kept[identity.digest]][identity.digest]
-                _count(client, units, kept, identity, setup, monitor)
+                _count(client, units, kept, identity, pair)
         else:
-            _count(client, units, kept, identity, setup, monitor)
+            _count(client, units, kept, identity, pair)
     result.errors.sort(key=lambda error: order[error[0]])     # in input order, however they came back
     result.skipped.sort(key=order.get)
     for duplicate in sorted(copies, key=lambda i: order[i.bag]):
@@ -197,16 +197,27 @@ def run(client, inputs: list[str], setup: StressSetup, monitor, ledger: Ledger |
     return result
 
 
-def _identities(client, listed: list[Listed]):
-    """The identity (or BagFailure) of each listed bag, as each comes back."""
+def _identities(client, listed: list, setup: StressSetup, monitor, known: Known):
+    """(identity or BagFailure, future of its task's (identity, count)) of each listed bag, as
+    each identity comes back (``work.identify_and_count``: the count goes on on the worker)."""
     from distributed import as_completed
 
-    for _future, identity in as_completed(client.map(_identify, listed, pure=False), with_results=True):
-        yield identity
+    if len(known.digests) > KNOWN_INLINE:      # a big ledger's digests sent to each worker once
+        known = client.scatter(known, broadcast=True, hash=False)
+    pairs = client.map(identify_and_count, listed, setup=setup, monitor_prototype=monitor, known=known, pure=False)
+    identities = [client.submit(_item, pair, 0, pure=False) for pair in pairs]
+    pair_of = {future.key: pair for future, pair in zip(identities, pairs)}
+    for future, identity in as_completed(identities, with_results=True):
+        yield identity, pair_of[future.key]
 
 
-def _count(client, units: dict, kept: dict, identity: BagIdentity, setup: StressSetup, monitor) -> None:
-    """Submit the count task of a new bag."""
-    future = client.submit(count_bag, identity, setup, monitor, pure=False)
+def _item(pair: tuple, k: int):
+    """Item ``k`` of a task's result (a task of its own: run where the result is)."""
+    return pair[k]
+
+
+def _count(client, units: dict, kept: dict, identity: BagIdentity, pair) -> None:
+    """The count of a new bag: item 1 of its task's result (on the worker that holds it)."""
+    future = client.submit(_item, pair, 1, pure=False)
     units.setdefault(identity.unit, {})[identity.digest] = (identity, future)
     kept[identity.digest] = identity.unit

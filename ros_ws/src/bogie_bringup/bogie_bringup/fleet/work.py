@@ -22,7 +22,7 @@ from bogie_common.stream_integrity import MAX_JUMP_BLOCKS, SequenceTracker
 from bogie_fatigue.rainflow import SegmentRainflow, combine
 from bogie_stress.force_blocks import MAX_ABS_FORCE_N
 
-from .inputs import BagIdentity
+from .inputs import BagIdentity, Listed, identify
 
 
 @dataclass(frozen=True)
@@ -114,6 +114,40 @@ def count_bag(identity: BagIdentity, setup: StressSetup, monitor_prototype) -> B
         return BagFailure(identity.bag, f"{type(exc).__name__}: {exc}")
     return BagCount(identity.unit, [identity], monitor.stream, monitor.distance_m, monitor.elapsed_s,
                     monitor.blocks_accepted, monitor.blocks_rejected, monitor.sequence_gaps, tuple(table.labels()))
+
+
+@dataclass(frozen=True)
+class Known:
+    """What a ledger holds already: the digests of the bags it counted, and per bogie the
+    start of the last of them (a bag may not start before it)."""
+
+    digests: frozenset = frozenset()
+    last_start_ns: dict = field(default_factory=dict)
+
+    def counted(self, identity: BagIdentity) -> bool:
+        return identity.digest in self.digests
+
+    def too_old(self, identity: BagIdentity) -> bool:
+        return identity.unit in self.last_start_ns and identity.start_ns <= self.last_start_ns[identity.unit]
+
+
+def identify_quietly(listed: Listed) -> BagIdentity | BagFailure:
+    """``inputs.identify``, a bag that cannot be read a BagFailure."""
+    try:
+        return identify(listed)
+    except (ValueError, OSError, EOFError, RuntimeError) as exc:
+        return BagFailure(listed.bag, f"{type(exc).__name__}: {exc}")
+
+
+def identify_and_count(listed: Listed, setup: StressSetup, monitor_prototype, known: Known) -> tuple:
+    """(identity or BagFailure, count or None) of a listed bag: its count (:func:`count_bag`)
+    follows its identity in the same task, on the same worker, without a round trip to the
+    client (a one-bag job took two), unless ``known`` says the ledger has the bag or it
+    starts too early (the engine then reports it)."""
+    identity = identify_quietly(listed)
+    if isinstance(identity, BagFailure) or known.counted(identity) or known.too_old(identity):
+        return identity, None
+    return identity, count_bag(identity, setup, monitor_prototype)
 
 
 def failures_of(result) -> list:
