@@ -255,30 +255,49 @@ def _walk(path: str, strict: bool, chunks: bool = True) -> Iterator[tuple[memory
         try:
             if stream.read(MAGIC_SIZE) != _MAGIC:
                 raise _Damage("does not start with the MCAP magic")
-            in_data = True
             while True:
                 head = stream.read(9)
                 if len(head) < 9:
                     raise _Damage("ends before its footer" if not head else "ends inside a record header")
                 opcode, length = _RECORD_HEAD.unpack(head)
-                if opcode == _OP_CHUNK and in_data and chunks:
+                if opcode == _OP_CHUNK and chunks:
                     records = _chunk_records(_read_chunk(stream, length), zstd)
                     yield records, _frames(records)
-                elif opcode in _WANTED and in_data:
+                elif opcode in _WANTED:
                     yield memoryview(_read(stream, length)), [(opcode, 0, length, 1, 1)]
                 elif opcode == _OP_FOOTER:
                     _read(stream, length)
                     if stream.read(MAGIC_SIZE) != _MAGIC:
                         raise _Damage("ends inside its closing magic")
                     return
+                elif opcode == _OP_DATA_END:
+                    _read(stream, length)
+                    _check_footer(stream)   # the summary section holds nothing this walk yields
+                    return
                 else:
-                    in_data = in_data and opcode != _OP_DATA_END
                     stream.seek(length, os.SEEK_CUR)
         except (_Damage,) + DAMAGE_ERRORS as exc:
             problem = f"{path}: MCAP file ends early or is damaged ({exc})"
             if strict:
                 raise TruncatedBagError(problem + "; run recover() on it") from None
             warnings.warn(problem + "; read up to the last complete chunk", RuntimeWarning, stacklevel=3)
+
+
+# The end of a whole MCAP file: the footer record (opcode, length 20, summary start and offset
+# start u64, summary CRC u32; MCAP specification, "Footer (op=0x02)"), then the magic.
+_FOOTER_END = struct.Struct("<BQ20x8s")
+
+
+def _check_footer(stream) -> None:
+    """Raise :class:`_Damage` unless the file ends with a footer record and the magic. The
+    summary section before them (schemas, channels, statistics and indexes again: 13
+    records in this recorder's files) is not walked."""
+    end = os.fstat(stream.fileno()).st_size
+    if end - stream.tell() < _FOOTER_END.size:
+        raise _Damage("ends before its footer")
+    stream.seek(end - _FOOTER_END.size)
+    if _FOOTER_END.unpack(stream.read(_FOOTER_END.size)) != (_OP_FOOTER, 20, _MAGIC):
+        raise _Damage("ends before its footer (no footer record and closing magic at its end)")
 
 
 # A record's opcode and length and, for a message, its channel id: what a run shares.

@@ -84,3 +84,29 @@ def test_a_cut_file_gives_its_whole_chunks_then_says_so(tmp_path):
     foreign.write_bytes(io.BytesIO(b"not an MCAP file at all").getvalue())
     with pytest.warns(RuntimeWarning, match="magic"):
         assert list(read_messages(str(foreign))) == []
+
+
+def test_a_file_cut_in_its_summary_gives_every_message_then_says_so(tmp_path):
+    """The walk stops at the data section's end and checks the footer at the file's end, so a
+    file cut anywhere after its last chunk (the summary section, the footer, the magic) still
+    gives all its messages and is reported; a whole file is read quietly."""
+    path = write_file(tmp_path / "f.mcap")
+    whole = path.read_bytes()
+    summary_start = _summary_start(whole)
+    assert 0 < summary_start < len(whole) - 37
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert [m.message.sec for m in read_messages(str(path), topics=["/time"], numpy_arrays=True)] == list(range(40))
+    for end in (summary_start + 5, len(whole) - 30, len(whole) - 3):
+        cut = tmp_path / f"cut_{end}.mcap"
+        cut.write_bytes(whole[:end])
+        with pytest.warns(RuntimeWarning, match="ends early"):
+            got = [m.message.sec for m in read_messages(str(cut), topics=["/time"], numpy_arrays=True)]
+        assert got == list(range(40))
+        with pytest.raises(TruncatedBagError):
+            list(read_messages(str(cut), topics=["/time"], strict=True, numpy_arrays=True))
+
+
+def _summary_start(data: bytes) -> int:
+    """The footer's summary_start (MCAP specification, "Footer"): the last 8 + 20 bytes."""
+    return int.from_bytes(data[-28:-20], "little")
