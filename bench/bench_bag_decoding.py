@@ -13,16 +13,22 @@ interleaved in its chunks: forces, contact forces, fatigue states, diagnostics).
 For each, the CPU time (``time.process_time``: one thread, so per core; less sensitive than
 the wall clock to other processes on a shared machine), best of ``--repeat``, of:
 
-* reading the files alone, decompressing the chunks alone (zstd), their CRC alone;
+* reading the files alone, decompressing the chunks alone (zstd, into a reused buffer as the
+  reader does), their CRC-32 alone (ISA-L's, which the reader uses, and zlib's);
 * the walk over the records (``iter_raw_records``: framing, decompression, CRC);
 * ``read_messages`` as shipped (a chunk's messages of one channel and size decoded at once,
   ``bogie_recording.cdr_batch``) and message by message (the batch turned off: the
-  generated per-message decoder of ``bogie_recording.cdr``, what the reader did before);
+  generated per-message decoder of ``bogie_recording.cdr``);
 * the peers: the ``mcap`` package's reader (records only, no decoding) and mcap-ros2-support
   (``read_messages`` without ``numpy_arrays``: fields as Python values), one pass.
 
-MB/s are printed of file bytes and of decompressed bytes, with the cost per message above
-the walk and the target met / NOT met.
+It prints MB/s of file bytes, where a MB of file goes in CPU ms (reading, zstd, CRC, the
+walk's Python per file, decoding per block) and the target met / NOT met; then, per bag
+set, a table of the recorder's choice of compression: the size of the chunk contents
+compressed with none, lz4 and zstd at levels -1, 1, 3 (the recorder's: ``mcap``'s writer
+calls ``zstandard.compress``) and 9, the compression speed (what a train computer spends
+recording) and the decompression speed (what a reader spends), to weigh file size against
+MB/s.
 
     python bench/bench_bag_decoding.py                 # 8 bags x 20 s, a 20 s 10 kHz bag
     python bench/bench_bag_decoding.py --bags 20 --seconds 60 --repeat 7
@@ -37,7 +43,9 @@ import time
 import zlib
 from pathlib import Path
 
+import lz4.frame
 import zstandard
+from isal.isal_zlib import crc32
 from mcap.reader import make_reader
 
 from bogie_bringup.fleet import synthetic
@@ -45,6 +53,8 @@ from bogie_recording import bag_reader
 from bogie_recording.bag_reader import bag_files, iter_raw_records, read_messages
 
 TARGET_MB_S = 200.0
+#: The level ``mcap.writer.Writer`` (the recorder's) compresses chunks at: ``zstandard.compress``'s default.
+RECORDER_ZSTD_LEVEL = 3
 FORCE_TOPIC = "/bogie/forces"
 T0_NS = 1_700_000_000 * 10 ** 9
 
@@ -53,8 +63,8 @@ def load() -> str:
     return "load average " + " ".join(f"{v:.2f}" for v in os.getloadavg())
 
 
-def chunks_of(files: list[str]) -> list[tuple[bytes, int, int]]:
-    """(compressed records, uncompressed size, CRC) of every zstd chunk of the files (mcap's index)."""
+def chunks_of(files: list[str]) -> list[tuple[bytes, int, int, str]]:
+    """(compressed records, uncompressed size, CRC, compression) of every chunk of the files (mcap's index)."""
     found = []
     for path in files:
         with open(path, "rb") as stream:
@@ -62,7 +72,7 @@ def chunks_of(files: list[str]) -> list[tuple[bytes, int, int]]:
                 stream.seek(index.chunk_start_offset + 9)
                 body = stream.read(index.chunk_length - 9)
                 size, crc, n = struct.unpack_from("<QII", body, 16)
-                found.append((body[40 + n:], size, crc))
+                found.append((body[40 + n:], size, crc, body[32:32 + n].decode()))
     return found
 
 
@@ -82,20 +92,37 @@ def count(messages) -> int:
     return sum(1 for _ in messages)
 
 
+def decompress_into(zstd: zstandard.ZstdDecompressor, packed: bytes, out: memoryview) -> None:
+    """One zstd frame into ``out`` (a reused buffer, as the reader decompresses)."""
+    reader, got = zstd.stream_reader(packed), 0
+    while got < len(out):
+        n = reader.readinto(out[got:])
+        if not n:
+            break
+        got += n
+
+
 def measure(name: str, bags: list[str], repeat: int) -> float:
     """Print one bag set's figures; returns the shipped reader's MB/s of file bytes."""
     files = [f for bag in bags for f in bag_files(bag)]
     file_mb = sum(os.path.getsize(f) for f in files) / 1e6
     chunks = chunks_of(files)
-    raw_mb = sum(size for _, size, _ in chunks) / 1e6
+    raw_mb = sum(size for _, size, _, _ in chunks) / 1e6
     blocks = sum(count(read_messages(bag, [FORCE_TOPIC], numpy_arrays=True)) for bag in bags)
     zstd = zstandard.ZstdDecompressor()
-    plain = [zstd.decompress(packed, max_output_size=size) for packed, size, _ in chunks]
+    plain = [zstd.decompress(packed, max_output_size=size) if kind == "zstd" else packed
+             for packed, size, _, kind in chunks]
+    out = memoryview(bytearray(max(size for _, size, _, _ in chunks)))
 
     def read_files():
         for path in files:
             with open(path, "rb") as stream:
                 stream.read()
+
+    def decompress():
+        for packed, size, _, kind in chunks:
+            if kind == "zstd":
+                decompress_into(zstd, packed, out[:size])
 
     def walk():
         for path in files:
@@ -123,30 +150,72 @@ def measure(name: str, bags: list[str], repeat: int) -> float:
             count(read_messages(bag, [FORCE_TOPIC]))
 
     rows = cpu_ms([("read the files", read_files),
-                   ("zstd decompression of the chunks", lambda: [zstd.decompress(p, max_output_size=s)
-                                                                for p, s, _ in chunks]),
-                   ("CRC-32 of the chunks", lambda: [zlib.crc32(p) for p in plain]),
+                   ("zstd decompression of the chunks (reused buffer)", decompress),
+                   ("CRC-32 of the chunks, zlib", lambda: [zlib.crc32(p) for p in plain]),
+                   ("CRC-32 of the chunks, ISA-L (shipped)", lambda: [crc32(p) for p in plain]),
                    ("walk (iter_raw_records)", walk),
                    ("read_messages, numpy (shipped)", shipped),
                    ("read_messages, numpy, message by message", one_by_one),
                    ("peer: mcap reader (records, no decoding)", mcap_reader)], repeat)
     rows += cpu_ms([("peer: mcap-ros2-support decoding", mcap_ros2)], 1)
     times = dict(rows)
-    print(f"\n{name}: {len(files)} files, {file_mb:.2f} MB on disk, {raw_mb:.2f} MB decompressed, "
-          f"{blocks} force blocks ({file_mb * 1e6 / max(blocks, 1) / 1e3:.1f} kB each on disk)   {load()}")
+    print(f"\n{name}: {len(files)} files, {len(chunks)} chunks, {file_mb:.2f} MB on disk, {raw_mb:.2f} MB "
+          f"decompressed, {blocks} force blocks ({file_mb * 1e6 / max(blocks, 1) / 1e3:.1f} kB each on disk)   {load()}")
     for what, ms in rows:
-        print(f"  {what:<44} {ms:8.1f} ms CPU  {file_mb / ms * 1e3:8.1f} MB/s of file  "
-              f"{raw_mb / ms * 1e3:8.1f} MB/s decompressed")
+        print(f"  {what:<50} {ms:8.1f} ms CPU  {ms / file_mb:6.2f} ms per MB of file  "
+              f"{file_mb / ms * 1e3:8.1f} MB/s of file")
     shipped_ms, one_ms = times["read_messages, numpy (shipped)"], times["read_messages, numpy, message by message"]
     walk_ms, peer_ms = times["walk (iter_raw_records)"], times["peer: mcap-ros2-support decoding"]
-    ours = file_mb / shipped_ms * 1e3
+    c_ms = (times["read the files"] + times["zstd decompression of the chunks (reused buffer)"]
+            + times["CRC-32 of the chunks, ISA-L (shipped)"])
     per_block = 1e3 / max(blocks, 1)
-    print(f"  decoding above the walk: {(shipped_ms - walk_ms) * per_block:.1f} us per block (message by message "
-          f"{(one_ms - walk_ms) * per_block:.1f} us); shipped {one_ms / shipped_ms:.2f}x message by message, "
-          f"{peer_ms / shipped_ms:.1f}x mcap-ros2-support; the walk is {walk_ms / shipped_ms:.0%} of the time")
+    print(f"  where a MB of file goes [CPU ms]: reading {times['read the files'] / file_mb:.2f}, zstd "
+          f"{times['zstd decompression of the chunks (reused buffer)'] / file_mb:.2f}, CRC-32 "
+          f"{times['CRC-32 of the chunks, ISA-L (shipped)'] / file_mb:.2f} (zlib's: "
+          f"{times['CRC-32 of the chunks, zlib'] / file_mb:.2f}), the walk's Python {(walk_ms - c_ms) / file_mb:.2f} "
+          f"({(walk_ms - c_ms) * 1e3 / len(files):.0f} us per file), decoding {(shipped_ms - walk_ms) / file_mb:.2f} "
+          f"({(shipped_ms - walk_ms) * per_block:.1f} us per block; message by message "
+          f"{(one_ms - walk_ms) * per_block:.1f}); total {shipped_ms / file_mb:.2f}")
+    ours = file_mb / shipped_ms * 1e3
+    print(f"  shipped {one_ms / shipped_ms:.2f}x message by message, {peer_ms / shipped_ms:.1f}x mcap-ros2-support, "
+          f"{times['peer: mcap reader (records, no decoding)'] / shipped_ms:.2f}x mcap's reader without decoding; "
+          f"zstd is {times['zstd decompression of the chunks (reused buffer)'] / shipped_ms:.0%} of the time")
     print(f"  bag decoding, {name}: {ours:.1f} MB/s per core   "
           f"{'met' if ours >= TARGET_MB_S else 'NOT met'} (target >= {TARGET_MB_S:g} MB/s of file bytes)")
     return ours
+
+
+#: The compressions the level table compares: (name, compress, decompress of (packed, size)).
+def _codecs():
+    codecs = [("none", lambda data: data, lambda packed, size: packed),
+              ("lz4", lz4.frame.compress, lambda packed, size: lz4.frame.decompress(packed))]
+    decompressor = zstandard.ZstdDecompressor()
+    for level in (-1, 1, 3, 9):
+        compressor = zstandard.ZstdCompressor(level=level)
+        codecs.append((f"zstd {level}{' (recorder)' if level == RECORDER_ZSTD_LEVEL else ''}", compressor.compress,
+                       lambda packed, size: decompressor.decompress(packed, max_output_size=size)))
+    return codecs
+
+
+def levels(name: str, bags: list[str], repeat: int) -> None:
+    """File size against decompression speed per compression, on the bags' own chunk contents:
+    what the recorder's choice costs a reader and saves a fleet's storage and uplink."""
+    files = [f for bag in bags for f in bag_files(bag)]
+    zstd = zstandard.ZstdDecompressor()
+    plain = [zstd.decompress(packed, max_output_size=size) if kind == "zstd" else packed
+             for packed, size, _, kind in chunks_of(files)]
+    raw_mb = sum(map(len, plain)) / 1e6
+    print(f"\n{name}: chunk contents per compression ({raw_mb:.2f} MB decompressed, {len(plain)} chunks; "
+          f"CPU time, best of {repeat})   {load()}")
+    print(f"  {'compression':<18} {'size':>7} {'compress':>16} {'decompress':>18} {'decompress + CRC':>26}")
+    for codec, compress, decompress in _codecs():
+        packed = [compress(data) for data in plain]
+        packed_mb = sum(map(len, packed)) / 1e6
+        (_, c_ms), (_, d_ms) = cpu_ms([("c", lambda: [compress(data) for data in plain]),
+                                       ("d", lambda: [decompress(p, len(d)) for p, d in zip(packed, plain)])], repeat)
+        crc_ms = dict(cpu_ms([("crc", lambda: [crc32(data) for data in plain])], repeat))["crc"]
+        print(f"  {codec:<18} {packed_mb / raw_mb:6.1%} {raw_mb / c_ms * 1e3:8.0f} MB/s raw {raw_mb / d_ms * 1e3:8.0f} "
+              f"MB/s raw {packed_mb / (d_ms + crc_ms) * 1e3:8.0f} MB/s of file")
 
 
 def main() -> None:
@@ -157,6 +226,7 @@ def main() -> None:
     parser.add_argument("--demo-bag", type=Path, default=Path("bags/random_fra4_80kmh"),
                         help="the demo's recording, measured when it is there")
     parser.add_argument("--repeat", type=int, default=5, help="passes per figure; the best is printed")
+    parser.add_argument("--no-levels", action="store_true", help="leave out the table of compressions")
     args = parser.parse_args()
     print(f"bench_bag_decoding: {os.cpu_count()} cores; {load()}")
     summary = []
@@ -172,11 +242,15 @@ def main() -> None:
         ten_khz = root / "ten_khz"
         synthetic.write_bag(ten_khz, synthetic.forces(int(round(args.ten_khz_seconds / 1e-4)), 1e-4, seed=99), 1e-4,
                             block_size=1000, start_ns=T0_NS)
-        summary.append(("synthetic fleet (1 kHz, blocks of 100)", measure("synthetic fleet", fleet, args.repeat)))
-        summary.append(("10 kHz bag (blocks of 1,000)", measure("10 kHz bag", [str(ten_khz)], args.repeat)))
+        sets = [("synthetic fleet", "synthetic fleet (1 kHz, blocks of 100)", fleet),
+                ("10 kHz bag", "10 kHz bag (blocks of 1,000)", [str(ten_khz)])]
         if args.demo_bag.exists():
-            summary.append((f"the demo's bag {args.demo_bag}", measure(f"demo bag {args.demo_bag}",
-                                                                        [str(args.demo_bag)], args.repeat)))
+            sets.append((f"demo bag {args.demo_bag}", f"the demo's bag {args.demo_bag}", [str(args.demo_bag)]))
+        for name, what, bags in sets:
+            summary.append((what, measure(name, bags, args.repeat)))
+        if not args.no_levels:
+            for name, _, bags in sets:
+                levels(name, bags, max(1, min(3, args.repeat)))
     print("\nsummary (MB/s of file bytes per core, target >= 200):")
     for what, rate in summary:
         print(f"  {what:<48} {rate:8.1f}   {'met' if rate >= TARGET_MB_S else 'NOT met'}")
