@@ -160,7 +160,8 @@ def measure(name: str, bags: list[str], repeat: int) -> float:
     rows += cpu_ms([("peer: mcap-ros2-support decoding", mcap_ros2)], 1)
     times = dict(rows)
     print(f"\n{name}: {len(files)} files, {len(chunks)} chunks, {file_mb:.2f} MB on disk, {raw_mb:.2f} MB "
-          f"decompressed, {blocks} force blocks ({file_mb * 1e6 / max(blocks, 1) / 1e3:.1f} kB each on disk)   {load()}")
+          f"decompressed, {blocks} force blocks ({file_mb * 1e6 / max(blocks, 1) / 1e3:.1f} kB each on disk)   "
+          f"{load()}")
     for what, ms in rows:
         print(f"  {what:<50} {ms:8.1f} ms CPU  {ms / file_mb:6.2f} ms per MB of file  "
               f"{file_mb / ms * 1e3:8.1f} MB/s of file")

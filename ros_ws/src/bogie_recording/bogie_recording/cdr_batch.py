@@ -179,7 +179,8 @@ def _builder(node: _Node, fields: list) -> Callable[[np.ndarray, list], list]:
             else "for _ in range(len(rows)):")
     text = "\n".join(["def build(rows, constants):", "    constant = iter(constants)",
                       *("    " + line for line in before), "    out = []", "    append = out.append",
-                      "    " + loop, *("        " + line for line in body), f"        append({root})", "    return out"])
+                      "    " + loop, *("        " + line for line in body), f"        append({root})",
+                      "    return out"])
     exec(compile(text, "<batch builder>", "exec"), names)   # noqa: S102 (source built above)
     return names["build"]
 
