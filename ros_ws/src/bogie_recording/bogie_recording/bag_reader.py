@@ -302,8 +302,6 @@ def _check_footer(stream) -> None:
 
 # A record's opcode and length and, for a message, its channel id: what a run shares.
 _RUN_KEY = struct.Struct("<BQH")
-_RUN_HEADS = np.dtype({"names": ["op", "length", "channel"], "formats": ["u1", "<u8", "<u2"],
-                       "offsets": [0, 1, 9], "itemsize": _RUN_KEY.size})
 
 
 def _frames(records: memoryview) -> list[tuple[int, int, int, int, int]]:
@@ -311,8 +309,9 @@ def _frames(records: memoryview) -> list[tuple[int, int, int, int, int]]:
     ``count`` records whose bodies of ``size`` bytes start at ``start``, ``start + step``, ...
 
     Consecutive message records of one channel and one length (a chunk of force blocks)
-    are one frame, found with one numpy comparison over their heads instead of a Python
-    step per record; any other record is a frame of its own (count 1)."""
+    are one frame, found with one numpy comparison of their heads' bytes (11 each: opcode,
+    length, channel) instead of a Python step per record; any other record is a frame of
+    its own (count 1)."""
     unpack, key = _RECORD_HEAD.unpack_from, _RUN_KEY.unpack_from
     end, at, found = len(records), 0, []
     while at < end:
@@ -320,9 +319,9 @@ def _frames(records: memoryview) -> list[tuple[int, int, int, int, int]]:
         step = 9 + n
         if op == _OP_MESSAGE and n >= _MESSAGE_HEAD.size and at + 2 * step <= end \
                 and key(records, at) == key(records, at + step):
-            heads = np.ndarray(((end - at) // step,), _RUN_HEADS, records, at, (step,))
-            same = (heads["op"] == op) & (heads["length"] == n) & (heads["channel"] == heads["channel"][0])
-            count = len(same) if same.all() else int(np.argmin(same))
+            heads = np.ndarray(((end - at) // step, _RUN_KEY.size), np.uint8, records, at, (step, 1))
+            same = heads == heads[0]
+            count = len(same) if same.all() else int(np.argmin(same.all(axis=1)))
             found.append((op, at + 9, n, count, step))
             at += count * step
             continue

@@ -117,15 +117,18 @@ def _constants(fields: list) -> list:
     return found
 
 
-def _builder(node: _Node, fields: list) -> Callable[[np.ndarray, list], list]:
-    """A function ``build(rows, constants) -> [message, ...]`` of the messages of ``rows`` (n
-    payloads x size bytes, a view of the chunk) with the layout ``fields`` of ``node``
-    (``constants``: :func:`_constants` of them), generated as Python source like
+def _builder(node: _Node, fields: list) -> Callable[..., list]:
+    """A function ``build(base, first, step, n, constants) -> [message, ...]`` of the ``n``
+    messages whose payloads start at ``first``, ``first + step``, ... in the uint8 array
+    ``base`` (:func:`_rows`), with the layout ``fields`` of ``node`` (``constants``:
+    :func:`_constants` of them), generated as Python source like
     :func:`bogie_recording.cdr.decoder_for`'s decoders, for the group:
 
     * every scalar field, nested ones included, is a field of one structured dtype over the
-      rows (its offset the field's), read as one column each (``tolist``);
-    * every array field is one ``(n, count)`` view of the rows, its rows the messages' arrays;
+      payloads (its offset the field's), read as one column each (``tolist``);
+    * every array field is one ``(n, count)`` strided array over the payloads, its rows the
+      messages' arrays (each array made by ``numpy.ndarray`` over ``base``: ``.view`` of a
+      structured dtype runs numpy's Python check, ~20 us a call);
     * one loop builds the messages, each nested message made and its attributes set in line
       (strings shared, a string array a new list per message).
 
@@ -133,7 +136,7 @@ def _builder(node: _Node, fields: list) -> Callable[[np.ndarray, list], list]:
     this replaced), the loop takes about half the Python work per message, which is most
     of what a chunk of 5 kB force blocks costs above its decompression."""
     scalars: list[tuple[int, np.dtype]] = []
-    names: dict[str, Any] = {"new": object.__new__, "list_": list}
+    names: dict[str, Any] = {"new": object.__new__, "list_": list, "ndarray": np.ndarray}
     before: list[str] = []
     body: list[str] = []
     columns: list[str] = []
@@ -155,7 +158,8 @@ def _builder(node: _Node, fields: list) -> Callable[[np.ndarray, list], list]:
             elif kind == "array":
                 pos, dtype, count = where
                 value = f"a{next(counter)}"
-                before.append(f"{value}_ = list_(rows[:, {pos}:{pos + count * dtype.itemsize}].view({const(dtype)}))")
+                before.append(f"{value}_ = list_(ndarray((n, {count}), {const(dtype)}, base, first + {pos}, "
+                              f"(step, {dtype.itemsize})))")
                 columns.append(value)
             elif kind == "constant":
                 value = f"c{len(before)}"
@@ -173,11 +177,11 @@ def _builder(node: _Node, fields: list) -> Callable[[np.ndarray, list], list]:
         span = max(pos + dtype.itemsize for pos, dtype in scalars)
         record = np.dtype({"names": [f"f{i}" for i in range(len(scalars))], "formats": [d for _, d in scalars],
                            "offsets": [pos for pos, _ in scalars], "itemsize": span})
-        before.insert(0, f"record = rows[:, :{span}].view({const(record)})[:, 0]")
+        before.insert(0, f"record = ndarray((n,), {const(record)}, base, first, (step,))")
         before.extend(f"s{i}_ = record['f{i}'].tolist()" for i in range(len(scalars)))
     loop = (f"for {', '.join(columns)}, in zip({', '.join(c + '_' for c in columns)}):" if columns
-            else "for _ in range(len(rows)):")
-    text = "\n".join(["def build(rows, constants):", "    constant = iter(constants)",
+            else "for _ in range(n):")
+    text = "\n".join(["def build(base, first, step, n, constants):", "    constant = iter(constants)",
                       *("    " + line for line in before), "    out = []", "    append = out.append",
                       "    " + loop, *("        " + line for line in body), f"        append({root})",
                       "    return out"])
@@ -203,14 +207,17 @@ class BatchDecoder:
         layout (decode them one by one).
 
         The layout last found for this size is tried first (the next chunk of a run has
-        the same one): then a group costs one comparison of its shared bytes."""
+        the same one): then a group costs one comparison of its shared bytes; when it
+        differs the first payload is walked for its own layout, which every payload must
+        then share."""
         first = starts[0]
         if not self.batchable or size < ENCAPSULATION or chunk[first] != 0 or chunk[first + 1] not in self.roots:
             return None
         node, order = self.roots[chunk[first + 1]]
-        rows = _rows(chunk, starts, size)
+        base, at, step = _rows(chunk, starts, size)
+        rows = np.ndarray((len(starts), size), np.uint8, base, at, (step, 1))
         known = self._layouts.get((order, size))
-        if known is None or not _same(rows[:1], known[0]):
+        if known is None or not _same(rows, known[0]):
             layout = _Layout(chunk[first:first + size], order)
             try:
                 fields, _ = layout.walk(node, ENCAPSULATION)
@@ -221,10 +228,9 @@ class BatchDecoder:
             if build is None:
                 build = self._builders[structure] = _builder(node, fields)
             known = self._layouts[(order, size)] = (_windows(layout.shared, rows[0]), build, _constants(fields))
-        windows, build, constants = known
-        if not _same(rows, windows):
-            return None
-        return build(rows, constants)
+            if not _same(rows, known[0]):
+                return None
+        return known[1](base, at, step, len(starts), known[2])
 
 
 def _windows(shared: list[tuple[int, int]], first: np.ndarray, gap: int = 32) -> list[tuple]:
@@ -258,16 +264,15 @@ def _same(rows: np.ndarray, windows: list[tuple]) -> bool:
     return True
 
 
-def _rows(chunk: memoryview, starts, size: int) -> np.ndarray:
-    """The payloads as a read-only ``(n, size)`` uint8 array: a strided view of the chunk when
-    they are evenly spaced (``starts`` a ``range``: consecutive records of one channel),
-    else a copy."""
+def _rows(chunk: memoryview, starts, size: int) -> tuple[np.ndarray, int, int]:
+    """Where the payloads are: ``(base, first, step)``, payload k's bytes at ``first + k *
+    step`` in the uint8 array ``base``: the chunk itself when they are evenly spaced
+    (``starts`` a ``range``: consecutive records of one channel), else a copy of them."""
     if isinstance(starts, range) and starts.step >= size:
         # over a numpy array, not the memoryview: numpy's views of an array whose base is a
         # read-only foreign buffer cost ~10x more (its writeability is asked of the buffer)
-        return np.ndarray((len(starts), size), np.uint8, np.frombuffer(chunk, np.uint8), starts.start,
-                          (starts.step, 1))
-    return np.frombuffer(b"".join([chunk[at:at + size] for at in starts]), np.uint8).reshape(len(starts), size)
+        return np.frombuffer(chunk, np.uint8), starts.start, starts.step
+    return np.frombuffer(b"".join([chunk[at:at + size] for at in starts]), np.uint8), 0, size
 
 
 @functools.lru_cache(maxsize=64)
