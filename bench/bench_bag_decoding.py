@@ -188,7 +188,7 @@ def measure(name: str, bags: list[str], repeat: int) -> float:
 
 #: The compressions the level table compares: (name, compress, decompress of (packed, size)).
 def _codecs():
-    codecs = [("none", lambda data: data, lambda packed, size: packed),
+    codecs = [("none", lambda data: data, lambda packed, size: packed),     # the CRC alone
               ("lz4", lz4.frame.compress, lambda packed, size: lz4.frame.decompress(packed))]
     decompressor = zstandard.ZstdDecompressor()
     for level in (-1, 1, 3, 9):
@@ -215,7 +215,8 @@ def levels(name: str, bags: list[str], repeat: int) -> None:
         (_, c_ms), (_, d_ms) = cpu_ms([("c", lambda: [compress(data) for data in plain]),
                                        ("d", lambda: [decompress(p, len(d)) for p, d in zip(packed, plain)])], repeat)
         crc_ms = dict(cpu_ms([("crc", lambda: [crc32(data) for data in plain])], repeat))["crc"]
-        print(f"  {codec:<18} {packed_mb / raw_mb:6.1%} {raw_mb / c_ms * 1e3:8.0f} MB/s raw {raw_mb / d_ms * 1e3:8.0f} "
+        speeds = ("-", "-") if codec == "none" else (f"{raw_mb / c_ms * 1e3:8.0f}", f"{raw_mb / d_ms * 1e3:8.0f}")
+        print(f"  {codec:<18} {packed_mb / raw_mb:6.1%} {speeds[0]:>8} MB/s raw {speeds[1]:>8} "
               f"MB/s raw {packed_mb / (d_ms + crc_ms) * 1e3:8.0f} MB/s of file")
 
 
