@@ -14,8 +14,9 @@ decompressed chunk (no record objects, no copies of payloads) and a run of messa
 channel and length with one numpy comparison, skips the channels not asked for before
 decoding, and decodes a chunk's messages of one channel and size at once
 (:mod:`bogie_recording.cdr_batch`), the others with a function generated for the type
-(:mod:`bogie_recording.cdr`). ``bench/bench_bag_decoding.py`` measures it beside the
-decompression alone, message by message, mcap's reader and mcap-ros2-support.
+(:mod:`bogie_recording.cdr`). A chunk's CRC-32 is ISA-L's (``isal``, ~5x zlib's).
+``bench/bench_bag_decoding.py`` measures it beside the decompression alone, message by
+message, mcap's reader and mcap-ros2-support, and says where a MB of file goes.
 
 Crash tolerance. A file whose writer was killed has no summary section and no footer;
 the ``mcap`` package's indexed reader needs the footer, and this version (1.6) has no
