@@ -531,30 +531,53 @@ def add_damage(clo_ch, clo_r, clo_m, clo_w, n, m, dsum, dcomp):
     (branches: most cycles fall on one segment, so they are predicted well) per cycle; the
     mean-stress correction (when linear in the mean), the logarithms and the exponentials
     (``_exp_log.scaled_exp_vec``) in vectorised loops (each writing an array it does not read).
+
+    Cycles of infinite life (amplitude 0, or below the last knot of a curve without a tail:
+    the endurance limit, a cut-off) add exactly 0, which changes no bit of a compensated
+    sum (never -0.0: its terms are >= 0); on such a curve they are left out of the passes
+    (a stable, branch-free compaction first), so that a load mostly below the endurance
+    limit costs little more than its counting.
     """
     sar = np.empty(DAMAGE_CHUNK)
     ls = np.empty(DAMAGE_CHUNK)
     arg = np.empty(DAMAGE_CHUNK)
     d = np.empty(DAMAGE_CHUNK)
+    count = np.empty(DAMAGE_CHUNK)
+    channel = np.empty(DAMAGE_CHUNK, dtype=np.int64)
     k_scratch = np.empty(DAMAGE_CHUNK, dtype=np.int64)
+    s_knots, tail_infinite = m[4], m[9]
+    endurance = s_knots[s_knots.size - 1]
     for k0 in range(0, n, DAMAGE_CHUNK):
         w = min(n, k0 + DAMAGE_CHUNK) - k0
         r = clo_r[k0:k0 + w]
         mean = clo_m[k0:k0 + w]
-        count = clo_w[k0:k0 + w]
         if is_linear(m[0]):
             for k in range(w):
                 sar[k] = linear_correction(0.5 * r[k], mean[k], m[1], m[3])
         else:
             for k in range(w):
                 sar[k] = equivalent_amplitude(0.5 * r[k], mean[k], m[0], m[1], m[2], m[3])
-        for k in range(w):
+        if tail_infinite:             # the cycles with a finite life, in order (k_scratch: their rows)
+            kept = 0
+            for k in range(w):
+                k_scratch[kept] = k
+                kept += sar[k] >= endurance
+            for j in range(kept):
+                k = k_scratch[j]
+                sar[j] = sar[k]       # k >= j: read before written
+                count[j] = clo_w[k0 + k]
+                channel[j] = clo_ch[k0 + k]
+        else:
+            kept = w
+            count[:w] = clo_w[k0:k0 + w]
+            channel[:w] = clo_ch[k0:k0 + w]
+        for k in range(kept):
             ls[k] = _exp_log.log(sar[k])
-        for k in range(w):
+        for k in range(kept):
             arg[k] = -ln_cycles(sar[k], ls[k], m[4], m[5], m[6], m[7], m[8], m[9])
-        _exp_log.scaled_exp_vec(arg, count, w, d, k_scratch, sar, ls)   # (sar, ls: its scratch now)
-        for k in range(w):
-            c = clo_ch[k0 + k]
+        _exp_log.scaled_exp_vec(arg, count, kept, d, k_scratch, sar, ls)   # (sar, ls: its scratch now)
+        for k in range(kept):
+            c = channel[k]
             dsum[c], dcomp[c] = _neumaier(dsum[c], dcomp[c], d[k])
 
 

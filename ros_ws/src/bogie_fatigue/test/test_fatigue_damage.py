@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from bogie_fatigue import damage, mean_stress, sn
+from bogie_fatigue import _kernel, damage, mean_stress, sn
 from bogie_fatigue.rainflow import StreamingRainflow, count_cycles
 
 
@@ -82,3 +82,30 @@ def test_static_failure_in_stream_gives_inf_not_nan():
     s.push(x[:, None])
     assert s.damage[0] == math.inf and s.damage_with_residue[0] == math.inf
     assert model.damage(count_cycles(x)) == math.inf
+
+
+@pytest.mark.parametrize("curve", [sn.shigley_estimate(490e6, reliability=0.99),     # infinite life below Se
+                                   sn.fat_curve(80e6),                                 # cut-off at 1e8 cycles
+                                   sn.shigley_estimate(490e6, continuation="haibach")])
+def test_buffered_damage_is_the_compensated_sum_of_each_cycles_damage(curve):
+    # add_damage (the streaming counter's, which leaves cycles of infinite life out of its passes on
+    # a curve without a tail) against cycle_damage one cycle at a time, summed in buffer order with
+    # the same compensated step: the same bits, with cycles exactly at the endurance limit or cut-off,
+    # just below it, of zero range and of static failure among them
+    model = damage.FatigueModel(curve, mean_stress.MeanStressCorrection("goodman", sut=490e6))
+    rng = np.random.default_rng(4)
+    n, channels = 5000, 7
+    last = float(curve.s_knots_pa[-1])
+    r = 2.0 * np.concatenate([rng.uniform(0.3, 1.6, n - 6) * last, [last, np.nextafter(last, 0.0), 0.0, 2 * last,
+                                                                      last, 1e3]])
+    mean = np.concatenate([rng.uniform(-100e6, 150e6, n - 6), [0.0, 0.0, 0.0, 495e6, 0.0, 0.0]])
+    count = rng.choice([0.5, 1.0], n)
+    ch = rng.integers(0, channels, n)
+    dsum, dcomp = np.zeros(channels), np.zeros(channels)
+    _kernel.add_damage(ch, r, mean, count, n, model.kernel_model(), dsum, dcomp)
+    each = model.cycle_damage(r, mean, count)
+    ref_sum, ref_comp = np.zeros(channels), np.zeros(channels)
+    for c, d in zip(ch, each):
+        ref_sum[c], ref_comp[c] = _kernel._neumaier(ref_sum[c], ref_comp[c], d)
+    assert np.array_equal(dsum, ref_sum) and np.array_equal(dcomp, ref_comp)
+    assert (each == 0.0).any() and (each > 0.0).any() and np.isinf(each).any()
