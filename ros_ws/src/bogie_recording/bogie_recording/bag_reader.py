@@ -26,7 +26,6 @@ completed chunk comes back (``bogie bag recover`` rewrites such a file whole).
 """
 from __future__ import annotations
 
-import functools
 import glob
 import io
 import os
@@ -34,7 +33,6 @@ import re
 import struct
 import threading
 import warnings
-from itertools import repeat
 from typing import Any, Iterable, Iterator, NamedTuple
 
 import lz4.frame
@@ -48,7 +46,7 @@ from mcap.records import Channel, Message, Metadata, Schema
 from mcap_ros2.decoder import DecoderFactory
 
 from .cdr import CdrError, decoder_for
-from .cdr_batch import batch_decoder_for
+from .cdr_batch import Wrap, batch_decoder_for
 from .errors import RecordingError, TruncatedBagError
 
 METADATA_FILE = "metadata.yaml"
@@ -530,46 +528,34 @@ def read_messages(path: str, topics: Iterable[str] | None = None, strict: bool =
 
 class _Channel(NamedTuple):
     """How a wanted channel's messages are decoded: one at a time, and (numpy path) a group
-    of one size at once (None: never)."""
+    of one size at once (None: never), handed out as ``wrap`` says."""
 
     topic: str
     type_name: str
     decode: Any
     decode_group: Any
+    wrap: Wrap | None = None
 
 
 #: Fewer messages of one channel and size in a chunk than this are decoded one by one.
 MIN_GROUP = 4
 _U16 = struct.Struct("<H")
-# The fixed part of a message record's body (_MESSAGE_HEAD) as a numpy record.
-_MESSAGE_HEADS = np.dtype({"names": ["log_time", "publish_time"], "formats": ["<u8", "<u8"],
-                           "offsets": [6, 14], "itemsize": _MESSAGE_HEAD.size})
-_TIMES = struct.Struct("<6xQQ")
-# RecordedMessage of a tuple of its fields, without a Python call (its __new__ is Python code).
-_RECORDED = functools.partial(tuple.__new__, RecordedMessage)
+# A message record's log and publish time (u64 each, the last 16 bytes of _MESSAGE_HEAD), from
+# the start of its data: what a batch reads for each RecordedMessage.
+_TIMES_LEAD = ((-16, np.dtype("<u8")), (-8, np.dtype("<u8")))
 
 
 def _batch(buffer: memoryview, entry: _Channel, starts: Iterable[int], size: int) -> list[RecordedMessage] | None:
     """The messages of one channel whose records (of ``size`` bytes) start at ``starts`` in
-    ``buffer``, decoded at once (:mod:`bogie_recording.cdr_batch`), or None when they do
-    not share one layout."""
+    ``buffer``, decoded at once (:mod:`bogie_recording.cdr_batch`, which makes the
+    RecordedMessage tuples too, the times read from the records' heads), or None when they
+    do not share one layout."""
     head = _MESSAGE_HEAD.size
     if isinstance(starts, range):
         payloads = range(starts.start + head, starts.stop + head, starts.step)
     else:
         payloads = [at + head for at in starts]
-    messages = entry.decode_group(buffer, payloads, size - head)
-    if messages is None:
-        return None
-    if isinstance(starts, range):
-        heads = np.ndarray((len(starts),), _MESSAGE_HEADS, np.frombuffer(buffer, np.uint8), starts.start,
-                           (starts.step,))
-        log_times, publish_times = heads["log_time"].tolist(), heads["publish_time"].tolist()
-    else:
-        log_times, publish_times = zip(*(_TIMES.unpack_from(buffer, at) for at in starts))
-    n = len(messages)
-    return list(map(_RECORDED, zip(repeat(entry.topic, n), log_times, publish_times, messages,
-                                   repeat(entry.type_name, n))))
+    return entry.decode_group(buffer, payloads, size - head, entry.wrap)
 
 
 def _decoded(file_path: str, buffer: memoryview, pending: list) -> Iterator[RecordedMessage]:
@@ -616,7 +602,8 @@ def _channel_decoding(file_path: str, channel_id: int, channels: dict, schemas: 
             group = batch_decoder_for(definition, schema.name)
         except (CdrError, UnicodeDecodeError) as exc:
             raise RecordingError(f"{file_path}: topic {channel.topic}: schema {schema.name}: {exc}") from None
-        return _Channel(channel.topic, schema.name, decoder, group if group.batchable else None)
+        return _Channel(channel.topic, schema.name, decoder, group if group.batchable else None,
+                        Wrap(RecordedMessage, (channel.topic,), _TIMES_LEAD, (schema.name,)))
     decode_bytes = factory.decoder_for(channel.message_encoding, schema)
 
     def decoder(data: memoryview):

@@ -17,7 +17,7 @@ that varies per message and are always decoded message by message.
 from __future__ import annotations
 
 import functools
-from typing import Any, Callable
+from typing import Any, Callable, NamedTuple
 
 import numpy as np
 
@@ -30,6 +30,18 @@ class _Node:
     def __init__(self, plan: list):
         self.fields = [(name, kind, _Node(spec) if kind == "msg" else spec, length)
                        for name, kind, spec, length in plan]
+
+
+class Wrap(NamedTuple):
+    """How each message of a group is handed out, when not alone: as
+    ``kind((*before, <the lead fields of its record>, message, *after))``, ``kind`` a tuple
+    subclass (the reader's RecordedMessage: topic, log and publish time from the message
+    record's head, the message, its type), made in the builder's loop."""
+
+    kind: type
+    before: tuple
+    lead: tuple        # ((offset from the payload's start, negative), numpy dtype) per field
+    after: tuple
 
 
 def _batchable(plan: list) -> bool:
@@ -117,11 +129,12 @@ def _constants(fields: list) -> list:
     return found
 
 
-def _builder(node: _Node, fields: list) -> Callable[..., list]:
-    """A function ``build(base, first, step, n, constants) -> [message, ...]`` of the ``n``
-    messages whose payloads start at ``first``, ``first + step``, ... in the uint8 array
+def _builder(node: _Node, fields: list, wrap: Wrap | None = None) -> Callable[..., list]:
+    """A function ``build(base, first, step, n, constants, wrap) -> [message, ...]`` of the
+    ``n`` messages whose payloads start at ``first``, ``first + step``, ... in the uint8 array
     ``base`` (:func:`_rows`), with the layout ``fields`` of ``node`` (``constants``:
-    :func:`_constants` of them), generated as Python source like
+    :func:`_constants` of them), each handed out as ``wrap`` says (None: the message alone;
+    the code depends on its lead fields and the lengths of the rest), generated as Python source like
     :func:`bogie_recording.cdr.decoder_for`'s decoders, for the group:
 
     * every scalar field, nested ones included, is a field of one structured dtype over the
@@ -173,17 +186,31 @@ def _builder(node: _Node, fields: list) -> Callable[..., list]:
         return target
 
     root = emit(node, fields)
+    handed = root
+    back = 0
+    if wrap is not None:
+        back = -min((pos for pos, _ in wrap.lead), default=0)
+        lead = [f"s{len(scalars) + i}" for i in range(len(wrap.lead))]
+        scalars.extend(wrap.lead)
+        columns.extend(lead)
+        before.append("kind = wrap.kind")
+        ahead = [f"w{i}" for i in range(len(wrap.before))]
+        behind = [f"z{i}" for i in range(len(wrap.after))]
+        before.extend(f"{name} = wrap.before[{i}]" for i, name in enumerate(ahead))
+        before.extend(f"{name} = wrap.after[{i}]" for i, name in enumerate(behind))
+        handed = f"tnew(kind, ({', '.join(ahead + lead + [root] + behind)},))"
+        names["tnew"] = tuple.__new__
     if scalars:
-        span = max(pos + dtype.itemsize for pos, dtype in scalars)
+        span = max(back + pos + dtype.itemsize for pos, dtype in scalars)
         record = np.dtype({"names": [f"f{i}" for i in range(len(scalars))], "formats": [d for _, d in scalars],
-                           "offsets": [pos for pos, _ in scalars], "itemsize": span})
-        before.insert(0, f"record = ndarray((n,), {const(record)}, base, first, (step,))")
+                           "offsets": [back + pos for pos, _ in scalars], "itemsize": span})
+        before.insert(0, f"record = ndarray((n,), {const(record)}, base, first - {back}, (step,))")
         before.extend(f"s{i}_ = record['f{i}'].tolist()" for i in range(len(scalars)))
     loop = (f"for {', '.join(columns)}, in zip({', '.join(c + '_' for c in columns)}):" if columns
             else "for _ in range(n):")
-    text = "\n".join(["def build(base, first, step, n, constants):", "    constant = iter(constants)",
+    text = "\n".join(["def build(base, first, step, n, constants, wrap):", "    constant = iter(constants)",
                       *("    " + line for line in before), "    out = []", "    append = out.append",
-                      "    " + loop, *("        " + line for line in body), f"        append({root})",
+                      "    " + loop, *("        " + line for line in body), f"        append({handed})",
                       "    return out"])
     exec(compile(text, "<batch builder>", "exec"), names)   # noqa: S102 (source built above)
     return names["build"]
@@ -196,15 +223,16 @@ class BatchDecoder:
         plans = {byte: definition_plan(definition, type_name, order) for byte, order in BYTE_ORDERS.items()}
         self.batchable = _batchable(plans[1])
         self.roots = {byte: (_Node(plan), BYTE_ORDERS[byte]) for byte, plan in plans.items()} if self.batchable else {}
-        # (byte order, payload size) -> (windows of shared bytes, builder, constants): the last layout seen
+        # (byte order, payload size) -> (windows of shared bytes, fields, constants, structure):
+        # the last layout seen
         self._layouts: dict[tuple[str, int], tuple] = {}
-        # the builder of each structure of layout (_structure): a few per type
+        # the builder of each structure of layout (_structure) and wrap: a few per type
         self._builders: dict[tuple, Callable] = {}
 
-    def __call__(self, chunk: memoryview, starts, size: int) -> list | None:
+    def __call__(self, chunk: memoryview, starts, size: int, wrap: Wrap | None = None) -> list | None:
         """The messages of the payloads of ``size`` bytes at ``starts`` (a list, or a
-        ``range`` for evenly spaced ones) in ``chunk``, or None when they do not share one
-        layout (decode them one by one).
+        ``range`` for evenly spaced ones) in ``chunk``, each alone or as ``wrap`` says, or
+        None when they do not share one layout (decode them one by one).
 
         The layout last found for this size is tried first (the next chunk of a run has
         the same one): then a group costs one comparison of its shared bytes; when it
@@ -214,7 +242,8 @@ class BatchDecoder:
         if not self.batchable or size < ENCAPSULATION or chunk[first] != 0 or chunk[first + 1] not in self.roots:
             return None
         node, order = self.roots[chunk[first + 1]]
-        base, at, step = _rows(chunk, starts, size)
+        back = 0 if wrap is None else -min((pos for pos, _ in wrap.lead), default=0)
+        base, at, step = _rows(chunk, starts, size, back)
         rows = np.ndarray((len(starts), size), np.uint8, base, at, (step, 1))
         known = self._layouts.get((order, size))
         if known is None or not _same(rows, known[0]):
@@ -223,14 +252,16 @@ class BatchDecoder:
                 fields, _ = layout.walk(node, ENCAPSULATION)
             except (CdrError, UnicodeDecodeError):
                 return None
-            structure = _structure(fields)
-            build = self._builders.get(structure)
-            if build is None:
-                build = self._builders[structure] = _builder(node, fields)
-            known = self._layouts[(order, size)] = (_windows(layout.shared, rows[0]), build, _constants(fields))
+            known = self._layouts[(order, size)] = (_windows(layout.shared, rows[0]), fields, _constants(fields),
+                                                    _structure(fields))
             if not _same(rows, known[0]):
                 return None
-        return known[1](base, at, step, len(starts), known[2])
+        _, fields, constants, structure = known
+        shape = (structure, None if wrap is None else (wrap.lead, len(wrap.before), len(wrap.after)))
+        build = self._builders.get(shape)
+        if build is None:
+            build = self._builders[shape] = _builder(node, fields, wrap)
+        return build(base, at, step, len(starts), constants, wrap)
 
 
 def _windows(shared: list[tuple[int, int]], first: np.ndarray, gap: int = 32) -> list[tuple]:
@@ -264,15 +295,17 @@ def _same(rows: np.ndarray, windows: list[tuple]) -> bool:
     return True
 
 
-def _rows(chunk: memoryview, starts, size: int) -> tuple[np.ndarray, int, int]:
+def _rows(chunk: memoryview, starts, size: int, back: int = 0) -> tuple[np.ndarray, int, int]:
     """Where the payloads are: ``(base, first, step)``, payload k's bytes at ``first + k *
-    step`` in the uint8 array ``base``: the chunk itself when they are evenly spaced
-    (``starts`` a ``range``: consecutive records of one channel), else a copy of them."""
-    if isinstance(starts, range) and starts.step >= size:
+    step`` in the uint8 array ``base``, with the ``back`` bytes before each: the chunk itself
+    when they are evenly spaced (``starts`` a ``range``: consecutive records of one channel),
+    else a copy of them."""
+    if isinstance(starts, range) and starts.step >= size + back:
         # over a numpy array, not the memoryview: numpy's views of an array whose base is a
         # read-only foreign buffer cost ~10x more (its writeability is asked of the buffer)
         return np.frombuffer(chunk, np.uint8), starts.start, starts.step
-    return np.frombuffer(b"".join([chunk[at:at + size] for at in starts]), np.uint8), 0, size
+    copy = b"".join([chunk[at - back:at + size] for at in starts])
+    return np.frombuffer(copy, np.uint8), back, size + back
 
 
 @functools.lru_cache(maxsize=64)
