@@ -11,11 +11,13 @@ superposition).  Two force sets:
   six times more turning points per sample: a stress test of the counting loop.
 
 Our StreamingRainflow (one channel per hotspot, damage model attached) is pushed blocks of
-100 and 1,000 samples; block generation is not timed.  The peers count the same signals one
-hotspot at a time over the whole history (their fastest mode): pyLife's FourPointDetector
-(its C extension), fatpack (numpy), the PyPI rainflow package (pure Python); pyLife is also run as a
-streaming counter (one detector per hotspot, fed the same blocks), the job the fatigue node
-does.  They are timed on a subset of hotspots and the rate is extrapolated per
+100 and 1,000 samples; block generation is not timed. The model (``model()``) continues the S-N
+curve below the endurance limit (Haibach), so every cycle costs its damage; the fatigue node's
+default model (infinite life below Se, whose cycles skip the damage passes) is timed beside it.
+The peers count the same signals one hotspot at a time over the whole history (their fastest
+mode): pyLife's FourPointDetector (its C extension), fatpack (numpy), the PyPI rainflow package
+(pure Python); pyLife is also run as a streaming counter (one detector per hotspot, fed the
+same blocks), the job the fatigue node does.  They are timed on a subset of hotspots and the rate is extrapolated per
 hotspot-sample (it is per-hotspot work, linear in the samples).  Their damage, computed
 with the same fatigue model from their cycles (residue as half cycles), is compared with
 ours.  Ours runs on 1 thread and on every core (``--threads``; the shards of hotspots
@@ -43,7 +45,7 @@ from bogie_common.channel_threads import machine_threads
 from scipy import signal
 
 from bogie_common.stream_integrity import BlockId
-from bogie_fatigue import _kernel, damage, mean_stress, sn
+from bogie_fatigue import _kernel, damage, mean_stress, model_config, sn
 from bogie_fatigue.monitor import FatigueMonitor, Hotspots
 from bogie_fatigue.rainflow import StreamingRainflow
 
@@ -289,6 +291,13 @@ def run_workload(title, forces, n_hot, n_peer, fm, rng, threads, repeats):
         rate["float32"] = max(rate.get("float32", 0.0), n_hot * n_samp / busy)
     rows.append((f"  same, float32 stress, {threads} thr.", "1000", rate["float32"], n_hot,
                  float(np.max(np.abs(single.damage_with_residue / ref.damage_with_residue - 1)))))
+    node_model = model_config.build_model({})     # the fatigue node's default: infinite life below Se
+    for _ in range(repeats):
+        for t in sorted({1, threads}):
+            busy, _counter = ours(forces, unit, 1000, node_model, t)
+            rate["node model", t] = max(rate.get(("node model", t), 0.0), n_hot * n_samp / busy)
+    for t in sorted({1, threads}):
+        rows.append((f"  same, the node's default model, {t} thr.", "1000", rate["node model", t], n_hot, None))
     peer_ids = rng.choice(n_hot, size=n_peer, replace=False)
     hist = np.vstack([(forces[c0:c0 + 1000] @ unit)[:, peer_ids] for c0 in range(0, n_samp, 1000)])
     columns = [np.ascontiguousarray(hist[:, j]) for j in range(n_peer)]   # each peer's input, off the clock
@@ -317,7 +326,7 @@ def run_workload(title, forces, n_hot, n_peer, fm, rng, threads, repeats):
           f"{'damage rel. diff':>16s} | {'timed on':>9s} |")
     print(f"|{'-' * 42}|{'-' * 15}|{'-' * 19}|{'-' * 11}|{'-' * 18}|{'-' * 11}|")
     for name, block, r, k, diff in rows:
-        diff_text = "reference" if diff is None else f"{diff:.1e}"
+        diff_text = ("other model" if "default model" in name else "reference") if diff is None else f"{diff:.1e}"
         print(f"| {name:40s} | {block:>13s} | {r:17.3e} | {r / pylife_rate:9.2f} | {diff_text:>16s} | "
               f"{k:>6d} hs |")
     mem = ref.memory_bytes() / n_hot
@@ -326,6 +335,9 @@ def run_workload(title, forces, n_hot, n_peer, fm, rng, threads, repeats):
           f"{counters[100, 1].scratch_bytes() / n_hot:.0f} / {ref.scratch_bytes() / n_hot:.0f} bytes of working "
           f"memory for blocks of 100 / 1000 samples (1 thread)")
     print(f"damage bit-identical on 1 and {threads} threads, blocks of 100 and 1000: yes")
+    print(f"the node's default model ({node_model.sn.description}; Goodman): cycles below the endurance limit "
+          f"add no damage and skip the damage passes; "
+          f"{rate['node model', threads] / rate[1000, threads]:.2f}x the benchmark model's rate on {threads} threads")
     print(f"float32 stress (blocks of 1000, {threads} threads): {rate['float32'] / rate[1000, threads]:.2f}x the "
           f"float64 rate; its damage differs from float64's by the rounding of the stress to float32 (the column); "
           f"the kernel counts float32 as the float64 of the same values, bit for bit (tested)")
