@@ -25,18 +25,13 @@ from __future__ import annotations
 
 import argparse
 import importlib
-import io
 import os
-import subprocess
 import sys
-import tarfile
-import tempfile
 import time
-from pathlib import Path
 
 import numpy as np
+from code_at import package_at
 
-REPO = Path(__file__).resolve().parents[1]
 PACKAGE = "ros_ws/src/bogie_dashboard"
 BEFORE = "d51b758"
 HOTSPOTS, SAMPLES, CHANNELS = 1000, 100, 6
@@ -45,15 +40,7 @@ BLOCKS_PER_S, REQUESTS_PER_S, TICKS_PER_S = 100, 20, 4   # bench_graph's load at
 
 def load_before(commit: str):
     """bogie_dashboard's node module as it was at ``commit``, as ``bogie_dashboard_<commit>``."""
-    tar = subprocess.run(["git", "-C", str(REPO), "archive", commit, f"{PACKAGE}/bogie_dashboard"],
-                         check=True, capture_output=True).stdout
-    root = Path(tempfile.mkdtemp(prefix="bench_dashboard_before_"))
-    with tarfile.open(fileobj=io.BytesIO(tar)) as archive:
-        archive.extractall(root, filter="data")
-    name = f"bogie_dashboard_{commit}"
-    (root / PACKAGE / "bogie_dashboard").rename(root / name)
-    sys.path.insert(0, str(root))
-    return importlib.import_module(f"{name}.dashboard_node")
+    return importlib.import_module(f"{package_at(commit, PACKAGE, 'bogie_dashboard').__name__}.dashboard_node")
 
 
 def messages(n_blocks: int):

@@ -28,12 +28,9 @@ import importlib
 import os
 import subprocess
 import sys
-import tarfile
-import tempfile
 
 for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS"):
     os.environ.setdefault(_var, "1")    # one core: no BLAS / numba worker threads
-import io  # noqa: E402 (after the thread variables)
 import time  # noqa: E402 (after the thread variables)
 import tracemalloc  # noqa: E402 (after the thread variables)
 from pathlib import Path  # noqa: E402 (after the thread variables)
@@ -45,6 +42,7 @@ PACKAGE = "ros_ws/src/bogie_dynamics"
 sys.path.insert(0, str(REPO / PACKAGE))
 
 import bogie_dynamics as bd  # noqa: E402
+from code_at import package_at  # noqa: E402
 from bogie_dynamics.track_psd import RandomProfile  # noqa: E402
 
 SPEED = 80 / 3.6
@@ -64,23 +62,14 @@ REFERENCE = {"modes": 800, "sleepers": 100, "static_correction": False}     # th
 
 
 def load_before(commit: str):
-    """bogie_dynamics as it was at ``commit`` (``git archive`` into a temporary directory),
-    imported beside today's as ``bogie_dynamics_<commit>`` (its own module names, so that numba's
-    compiled functions of the codes cannot stand in for one another); returns (package,
-    RandomProfile) or (None, reason)."""
+    """bogie_dynamics as it was at ``commit``, imported beside today's as ``bogie_dynamics_<commit>``
+    (``code_at.package_at``: its own module names, so that numba's compiled functions of the codes
+    cannot stand in for one another); returns (package, RandomProfile) or (None, reason)."""
     try:
-        tar = subprocess.run(["git", "-C", str(REPO), "archive", commit, f"{PACKAGE}/bogie_dynamics"],
-                             check=True, capture_output=True).stdout
+        before = package_at(commit, PACKAGE, "bogie_dynamics")
     except (OSError, subprocess.CalledProcessError) as exc:
         return None, f"git archive {commit} failed ({exc})"
-    root = Path(tempfile.mkdtemp(prefix="bench_dynamics_before_"))
-    with tarfile.open(fileobj=io.BytesIO(tar)) as archive:
-        archive.extractall(root, filter="data")
-    name = f"bogie_dynamics_{commit}"
-    (root / PACKAGE / "bogie_dynamics").rename(root / name)
-    sys.path.insert(0, str(root))
-    before = importlib.import_module(name)
-    return before, importlib.import_module(f"{name}.track_psd").RandomProfile
+    return before, importlib.import_module(f"{before.__name__}.track_psd").RandomProfile
 
 
 def time_in_turns(sims, steps: int, turns: int) -> np.ndarray:
