@@ -93,13 +93,14 @@ def block_array(values, n_samples: int, n_columns: int, what: str) -> np.ndarray
     return data.reshape(n_samples, n_columns)
 
 
-def fatigue_summary(msg) -> FatigueSummary:
+def fatigue_summary(msg, names: HotspotNames | None = None) -> FatigueSummary:
     """What the dashboard library keeps of a FatigueState (decoded from its CDR bytes, or an
-    rclpy message): the arrays as numpy arrays over the message's values, not copied."""
-    points, labels = hotspot_names(msg)
+    rclpy message): the arrays as numpy arrays over the message's values, not copied; the
+    hotspots' names from ``names`` (the topic's last ones) when given."""
+    element_ids, points, labels = (names or HotspotNames()).of(msg)
     return FatigueSummary(
         stamp_s=stamp_seconds(msg.header.stamp), frame_id=msg.header.frame_id,
-        element_ids=np.asarray(msg.element_ids), points=points, labels=labels,
+        element_ids=element_ids, points=points, labels=labels,
         damage_closed=np.asarray(msg.damage_closed), damage_with_residue=np.asarray(msg.damage_with_residue),
         cycles_counted=np.asarray(msg.cycles_counted), max_range_pa=np.asarray(msg.max_range_pa),
         damage_rate_per_km=np.asarray(msg.damage_rate_per_km),
@@ -130,21 +131,21 @@ def cdr_decoder(message_type):
     return decoder_for(full_message_definition(name), name)
 
 
-class _BlockNames:
-    """The names of the last block's columns: decoded again only when the block's joined
-    names or element ids change (the same objects are passed on while they do not)."""
+class HotspotNames:
+    """The hotspots of the last block or state of a topic: split again only when its joined
+    names or element ids change (the same lists are passed on while they do not: a block's
+    and a state's 1,000 names cost more to split than the rest of their handling)."""
 
     def __init__(self):
-        self._joined, self._ids = None, np.empty(0)
-        self.element_ids, self.points, self.labels = [], [], []
+        self._key, self.element_ids, self.points, self.labels = None, [], [], []
 
-    def of(self, msg) -> tuple[list, list[str], list[str]]:
+    def of(self, msg) -> tuple[list[int], list[str], list[str]]:
+        """(element ids, points, labels) of a StressBlock or FatigueState."""
         ids = np.asarray(msg.element_ids)
-        joined = (msg.points_joined, msg.labels_joined)
-        if joined != self._joined or not np.array_equal(ids, self._ids):
+        key = (msg.points_joined, msg.labels_joined, ids.dtype.str, ids.tobytes())
+        if key != self._key:
             self.points, self.labels = hotspot_names(msg)
-            self._ids, self._joined = ids.copy(), joined
-            self.element_ids = ids.tolist()
+            self.element_ids, self._key = ids.tolist(), key
         return self.element_ids, self.points, self.labels
 
 
@@ -177,7 +178,7 @@ class DashboardNode(Node):
             raise DashboardConfigError(str(error)) from error
         self._decode = {kind: cdr_decoder(message_type) for kind, message_type in
                         (("fatigue", FatigueState), ("stress", StressBlock), ("forces", ForceBlock))}
-        self._names = {bogie: _BlockNames() for bogie in namespaces}
+        self._names = {(bogie, kind): HotspotNames() for bogie in namespaces for kind in ("fatigue", "stress")}
         for bogie in namespaces:
             for kind, message_type, callback, qos in (
                     ("fatigue", FatigueState, self._on_fatigue, STATE_QOS),
@@ -221,10 +222,10 @@ class DashboardNode(Node):
             self._warn(bogie_topic(bogie, kind), error)
 
     def _on_fatigue(self, bogie: str, msg) -> None:
-        self._state.update_fatigue(fatigue_summary(msg), bogie=bogie)
+        self._state.update_fatigue(fatigue_summary(msg, self._names[bogie, "fatigue"]), bogie=bogie)
 
     def _on_stress(self, bogie: str, msg) -> None:
-        element_ids, points, labels = self._names[bogie].of(msg)
+        element_ids, points, labels = self._names[bogie, "stress"].of(msg)
         data = block_array(msg.data_pa, msg.n_samples, len(element_ids), "StressBlock.data_pa")
         self._state.add_stress_block(
             stamp_seconds(msg.header.stamp), msg.sample_period_s, element_ids, points, labels, msg.measure,
