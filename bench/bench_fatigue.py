@@ -89,13 +89,20 @@ def ours(forces, unit, block, fm, threads, dtype=np.float64):
     """
     counter = StreamingRainflow(unit.shape[1], model=fm, threads=threads)
     busy = 0.0
-    for c0 in range(0, forces.shape[0], 1000):
-        stress = (forces[c0:c0 + 1000] @ unit).astype(dtype)
-        for r0 in range(0, stress.shape[0], block):
-            t = time.perf_counter()
-            counter.push(stress[r0:r0 + block])
-            busy += time.perf_counter() - t
+    for part in stress_blocks(forces, unit, block, dtype):
+        t = time.perf_counter()
+        counter.push(part)
+        busy += time.perf_counter() - t
     return busy, counter
+
+
+def stress_blocks(forces, unit, block, dtype=np.float64):
+    """The hotspots' stress [Pa] in blocks of ``block`` rows, generated 1,000 rows at a time
+    (see ``ours``)."""
+    for c0 in range(0, forces.shape[0], 1000):
+        stress = (forces[c0:c0 + 1000] @ unit).astype(dtype, copy=False)
+        for r0 in range(0, stress.shape[0], block):
+            yield stress[r0:r0 + block]
 
 
 class KernelClock:
@@ -151,17 +158,14 @@ def serial_fraction(forces, unit, block, fm, through_monitor):
     counter = StreamingRainflow(n_hot, model=fm, threads=1)
     cpu, seq = 0.0, 0
     with KernelClock() as clock:
-        for c0 in range(0, forces.shape[0], 1000):
-            stress = forces[c0:c0 + 1000] @ unit
-            for r0 in range(0, stress.shape[0], block):
-                part = stress[r0:r0 + block]
-                t = time.thread_time()
-                if through_monitor:
-                    monitor.accept(BlockId("bench", "run", seq), hotspots, part, part.shape[0], 1e-3)
-                else:
-                    counter.push(part)
-                cpu += time.thread_time() - t
-                seq += 1
+        for part in stress_blocks(forces, unit, block):
+            t = time.thread_time()
+            if through_monitor:
+                monitor.accept(BlockId("bench", "run", seq), hotspots, part, part.shape[0], 1e-3)
+            else:
+                counter.push(part)
+            cpu += time.thread_time() - t
+            seq += 1
     kernels = sum(clock.seconds.values()) - clock.calls * clock.clock_s
     outside = cpu - sum(clock.seconds.values()) - clock.calls * clock.clock_s
     s = max(0.0, outside / (outside + kernels))
@@ -182,13 +186,11 @@ def phase_cpu(forces, unit, block, fm):
         counter = StreamingRainflow(n_hot, model=model, threads=1)
         cpu, events = 0.0, 0
         with KernelClock() as clock:
-            for c0 in range(0, forces.shape[0], 1000):
-                stress = forces[c0:c0 + 1000] @ unit
-                for r0 in range(0, stress.shape[0], block):
-                    t = time.thread_time()
-                    counter.push(stress[r0:r0 + block])
-                    cpu += time.thread_time() - t
-                    events += sum(shard.nev for shard in counter._shards)
+            for part in stress_blocks(forces, unit, block):
+                t = time.thread_time()
+                counter.push(part)
+                cpu += time.thread_time() - t
+                events += sum(shard.nev for shard in counter._shards)
         out[label] = cpu, dict(clock.by_kernel), events, counter.cycles_counted.sum()
     samples = n_hot * forces.shape[0]
     cpu, kernels, events, cycles = out["with model"]
@@ -209,13 +211,11 @@ def thread_breakdown(forces, unit, block, fm, threads):
     counter = StreamingRainflow(unit.shape[1], model=fm, threads=threads)
     wall = cpu = 0.0
     with KernelClock() as clock:
-        for c0 in range(0, forces.shape[0], 1000):
-            stress = forces[c0:c0 + 1000] @ unit
-            for r0 in range(0, stress.shape[0], block):
-                t, p = time.thread_time(), time.perf_counter()
-                counter.push(stress[r0:r0 + block])
-                cpu += time.thread_time() - t
-                wall += time.perf_counter() - p
+        for part in stress_blocks(forces, unit, block):
+            t, p = time.thread_time(), time.perf_counter()
+            counter.push(part)
+            cpu += time.thread_time() - t
+            wall += time.perf_counter() - p
     me = threading.get_ident()
     main_kernels = clock.seconds.get(me, 0.0)
     others = [v for k, v in clock.seconds.items() if k != me]
