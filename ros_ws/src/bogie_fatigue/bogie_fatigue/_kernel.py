@@ -228,61 +228,91 @@ TILE_CHANNELS = 1024  # channels scanned together over the rows of a block: thei
                       # previous row stay in L1 while the tile's rows stream through
 
 
+@intrinsic
+def _trailing_zeros(typingctx, word):
+    """The number of trailing zero bits of a non-zero uint64 (LLVM ``llvm.cttz``: one tzcnt)."""
+    def codegen(context, builder, signature, args):
+        i64 = ir.IntType(64)
+        fn = cgutils.get_or_insert_function(builder.module, ir.FunctionType(i64, [i64, ir.IntType(1)]),
+                                            "llvm.cttz.i64")
+        return builder.call(fn, [args[0], ir.Constant(ir.IntType(1), 1)])
+    return types.uint64(types.uint64), codegen
+
+
 @njit(cache=True, nogil=True, error_model="numpy")
 def row_marks(width):
-    """Scratch of :func:`row_events` for rows of up to ``width`` channels (a multiple of 8):
-    a flag per channel (zeros), the non-zero flag words, the flagged channels."""
-    return np.zeros(width, dtype=np.uint8), np.empty(width // 8, dtype=np.int64), np.empty(width + 8, dtype=np.int64)
+    """Scratch of :func:`row_events` / :func:`list_events` for rows of up to ``width`` channels:
+    a flag per channel, zeros (also past ``width``, up to a multiple of 64)."""
+    return np.zeros(-(-width // 64) * 64, dtype=np.uint8)
 
 
 @njit(cache=True, nogil=True, error_model="numpy", inline="always")
-def row_events(row, prev, ds, at, marks, ev_at, ev_val, nev):
+def reversal(x, p, d):
+    """(event, new direction) of a channel whose sample ``x`` follows ``p`` with direction ``d``
+    (+1.0 / -1.0 rising / falling, 0.0 SINGLE): an event is a move against the direction, or
+    any move in state SINGLE (see :func:`scan_reversals`). Branch-free, so that a loop over
+    channels is vectorised; a NaN ``x`` is no event and keeps ``d``."""
+    up = x > p
+    down = x < p
+    f = (up & (d <= 0.0)) | (down & (d >= 0.0))
+    return f, (1.0 if up else -1.0) if f else d
+
+
+_BYTE_BITS = np.uint64(0x0102040810204080)    # gathers the low bits of 8 bytes into the top byte
+
+
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def list_events(flags, w, prev, at, ev_at, ev_val, nev):
+    """Append the flagged channels ``j < w`` of a row (``flags``: 0 / 1 per channel, 0 past ``w``
+    up to a multiple of 64) to ``ev_at``/``ev_val`` from ``nev`` as ``at + j`` and ``prev[j]``,
+    in channel order; returns the new event count (those past the buffers' size counted, not
+    stored).
+
+    Per 64 channels the 8 flag words become one 64-bit mask (a multiplication gathers each
+    word's 8 flag bits), whose set bits are taken lowest first (``tzcnt``): the work is per
+    event and per 64 channels, not per channel."""
+    words = flags.view(np.uint64)
+    cap = ev_at.size
+    for g in range((w + 63) // 64):
+        bits = np.uint64(0)
+        for k in range(8):
+            bits |= ((words[8 * g + k] * _BYTE_BITS) >> np.uint64(56)) << np.uint64(8 * k)
+        while bits:
+            j = 64 * g + np.int64(_trailing_zeros(bits))
+            bits &= bits - np.uint64(1)
+            if nev < cap:
+                ev_at[nev] = at + j
+                ev_val[nev] = prev[j]
+            nev += 1
+    return nev
+
+
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def row_events(row, prev, ds, at, flags, ev_at, ev_val, nev):
     """The events of one row of a tile (``row`` after ``prev``, directions ``ds``, updated),
     appended to ``ev_at``/``ev_val`` from ``nev`` as ``at + j`` for channel ``j`` of the tile
     (see :func:`scan_reversals`); returns the new event count, or -1 if the row holds a NaN
     or an infinity.
 
-    A branch-free loop (vectorised by the compiler) sets a flag per channel and updates its
-    direction; the flagged channels are then listed from the non-zero flag words, also
-    without branching (events are rare and unpredictable: a branch per channel would cost
-    more than the loop).  ``marks`` (:func:`row_marks`): its flags past the row's width must be 0.
+    A branch-free loop (vectorised by the compiler) sets a flag per channel (:func:`reversal`)
+    and updates its direction; the flagged channels are then listed (:func:`list_events`:
+    events are rare and unpredictable, a branch per channel would cost more than the loop).
+    ``flags`` (:func:`row_marks`): its flags past the row's width must be 0.
     """
     w = row.size
-    flags, live, hits = marks
-    words = flags.view(np.uint64)
     hit = np.uint8(0)
     bad = np.uint8(0)
     for j in range(w):                 # branch-free: vectorised
         x = row[j]
-        p = prev[j]
-        d = ds[j]
-        up = x > p
-        down = x < p
-        f = (up & (d <= 0.0)) | (down & (d >= 0.0))
+        f, ds[j] = reversal(x, prev[j], ds[j])
         flags[j] = f
         hit |= f
-        ds[j] = (1.0 if up else -1.0) if f else d
         bad |= np.uint8((x - x) != 0.0)
     if bad:
         return -1
     if not hit:
         return nev
-    n_live = 0
-    for k in range((w + 7) // 8):      # the non-zero flag words
-        live[n_live] = k
-        n_live += words[k] != 0
-    n_hit = 0                          # their flagged channels, without branching: an
-    for i in range(n_live):            # unconditional store, the count advances on a flag
-        j0 = 8 * live[i]               # (flags past the row's end are 0)
-        for j in range(j0, j0 + 8):
-            hits[n_hit] = j
-            n_hit += flags[j]
-    cap = ev_at.size
-    for h in range(min(n_hit, max(cap - nev, 0))):     # the row's events that fit
-        j = hits[h]
-        ev_at[nev + h] = at + j
-        ev_val[nev + h] = prev[j]
-    return nev + n_hit
+    return list_events(flags, w, prev, at, ev_at, ev_val, nev)
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -311,7 +341,7 @@ def scan_reversals(block, c0, c1, prev_row, dirn, dscr, ev_at, ev_val, abs_max):
     buffers and runs the scan again), or -1 at the first row holding a NaN or an infinity.
     """
     n, nc = block.shape
-    marks = row_marks(TILE_CHANNELS)
+    flags = row_marks(TILE_CHANNELS)
     peak = np.zeros(TILE_CHANNELS, dtype=block.dtype)   # per channel of the tile: no reduction chain
     flat = block.reshape(-1)
     for c in range(c0, c1):
@@ -321,8 +351,8 @@ def scan_reversals(block, c0, c1, prev_row, dirn, dscr, ev_at, ev_val, abs_max):
     for t0 in range(c0, c1, TILE_CHANNELS):
         t1 = min(c1, t0 + TILE_CHANNELS)
         w = t1 - t0
-        marks[0][:] = 0
         peak[:] = 0.0
+        flags[:] = 0                       # past the tile's width too
         ds = dscr[t0:t1]
         for s in range(n):
             if s + PREFETCH_ROWS < n:
@@ -331,7 +361,7 @@ def scan_reversals(block, c0, c1, prev_row, dirn, dscr, ev_at, ev_val, abs_max):
                     _prefetch(flat, ahead + q)
             prev = prev_row[t0:t1] if s == 0 else block[s - 1, t0:t1]
             row = block[s, t0:t1]
-            nev = row_events(row, prev, ds, (s << 32) + t0, marks, ev_at, ev_val, nev)
+            nev = row_events(row, prev, ds, (s << 32) + t0, flags, ev_at, ev_val, nev)
             if nev < 0:
                 return -1
             for j in range(w):             # vectorised (the row is finite: checked above)

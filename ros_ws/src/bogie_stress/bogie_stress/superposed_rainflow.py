@@ -7,21 +7,23 @@ rainflow scan; most of it is never needed again, because the counter keeps only 
 turning points. A :class:`SuperposedStress` is a force block and the table that describes
 that stress block; ``StreamingRainflow.push_source`` counts it with
 :func:`superposed_reversals`, one compiled pass per tile of points which superposes a
-sample (``tensor_invariants.tile_measure``, the same function as the stress node's
-superposition) and at once finds the tile's reversals in it (``bogie_fatigue._kernel.row_events``,
-the same function as the counter's own scan), so only the turning points leave the tile.
+sample (``tensor_invariants.tile_measure``, the stress node's superposition, or for
+plane-stress signed von Mises its operations point by point, ``channel_sum``) and at once
+finds the tile's reversals in it (``bogie_fatigue._kernel.row_events`` / ``reversal`` and
+``list_events``, the counter's own scan), so only the turning points leave the tile.
 The arithmetic is that of superposing and then pushing, operation for operation: the
-counts, residues and damages are the same bits (tests/test_superposed_rainflow.py).
+counts, residues and damages are the same bits (test/test_stress_superposed_rainflow.py).
 """
 from __future__ import annotations
 
 import numba
 import numpy as np
-from bogie_fatigue._kernel import row_events, row_marks
+from bogie_fatigue._kernel import list_events, reversal, row_events, row_marks
+from numba.np.unsafe.ndarray import to_fixed_tuple
 
 from .superposition import TENSOR_MEASURES
-from .tensor_invariants import MEASURE_CODES, TILE_POINTS, start_tile, superposed_measure_by_component, tile_measure, \
-    tile_scratch
+from .tensor_invariants import MEASURE_CODES, SIGNED_VON_MISES, TILE_POINTS, _plane_signed_von_mises, \
+    _scaled_measure, channel_sum, start_tile, superposed_measure_by_component, tile_measure, tile_scratch
 
 
 class SuperposedStress:
@@ -53,52 +55,110 @@ class SuperposedStress:
 
     def scan(self, first, c0, c1, prev_row, dirn, dscr, ev_at, ev_val, last_row, abs_max) -> int:
         """The events of the points c0..c1-1 in rows ``first``.. (see :func:`superposed_reversals`)."""
-        return superposed_reversals(self.table._by_component, self.forces_n[first:], MEASURE_CODES[self.measure], c0,
-                                    c1, prev_row, dirn, dscr, ev_at, ev_val, last_row, abs_max)
+        unit = self.table._by_component
+        return superposed_reversals(unit, self.forces_n[first:], MEASURE_CODES[self.measure], (0,) * unit.shape[0],
+                                    c0, c1, prev_row, dirn, dscr, ev_at, ev_val, last_row, abs_max)
+
+
+#: Points per tile of the plane-stress signed von Mises loop: the tile's unit tensors (3 components
+#: x 6 channels x 128 points x 8 bytes, 18 kB) and its per-point rows stay in L1 (32 kB) while
+#: the samples go by.
+PLANE_TILE_POINTS = 128
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
-def superposed_reversals(unit, forces, code, c0, c1, prev_row, dirn, dscr, ev_at, ev_val, last_row, abs_max):
+def superposed_reversals(unit, forces, code, channels, c0, c1, prev_row, dirn, dscr, ev_at, ev_val, last_row,
+                         abs_max):
     """``bogie_fatigue._kernel.scan_reversals`` of the stress block measure ``code`` of
-    ``forces @ unit`` (``unit`` component-major, as ``_superposed_measure`` takes it) for the
-    points ``c0 <= j < c1``, without forming the block.
+    ``forces @ unit`` (``unit`` component-major, as ``_superposed_measure`` takes it;
+    ``channels``: a tuple as long as the channels, whose length the kernel is compiled for) for the points
+    ``c0 <= j < c1``, without forming the block.
 
-    Per tile of TILE_POINTS points and per sample: the tile's row of stress
-    (``tile_measure``), then its events against the previous row (``row_events``); the two
-    rows swap buffers. Events are listed tile by tile, row by row (time order per point, all
-    the counter needs), in the format of ``scan_reversals``.
+    Per tile of points and per sample: the tile's row of stress, then its events against the
+    previous row; the two rows swap buffers. A tile of plane-stress points under signed von
+    Mises (every point of the built-in frame) runs one loop per sample
+    (:func:`_plane_signed_rows`); any other, ``tile_measure`` and then ``row_events``. Events are
+    listed tile by tile, row by row (time order per point, all the counter needs), in the format
+    of ``scan_reversals``.
     Also writes the points' last row to ``last_row`` and the largest |stress| to
     ``abs_max[0]``. Returns the number of events (those beyond the buffers' size are
     counted, not stored: the caller grows them and runs the scan again), or -1 if a stress
     is NaN or infinite. Reads and writes only the points c0..c1-1 of the per-point arrays.
     """
     n = forces.shape[0]
+    width = PLANE_TILE_POINTS if code == SIGNED_VON_MISES else TILE_POINTS
     tile = tile_scratch(unit.shape[0])
-    marks = row_marks(TILE_POINTS)
-    prev, row = np.empty(TILE_POINTS), np.empty(TILE_POINTS)
-    peak = np.empty(TILE_POINTS)
+    flags = row_marks(width)
+    prev, row = np.empty(width), np.empty(width)
+    peak = np.empty(width)
     for c in range(c0, c1):
         dscr[c] = dirn[c]
     nev = 0
     top = 0.0
-    for t0 in range(c0, c1, TILE_POINTS):
-        w = min(c1, t0 + TILE_POINTS) - t0
+    for t0 in range(c0, c1, width):
+        w = min(c1, t0 + width) - t0
         n_active = start_tile(unit, t0, w, tile)
-        marks[0][:] = 0
+        comps = tile[2]
+        flags[:] = 0
         for jj in range(w):
             prev[jj] = prev_row[t0 + jj]
             peak[jj] = 0.0
         ds = dscr[t0:t0 + w]
-        for s in range(n):
-            tile_measure(tile, n_active, forces[s], w, code, row)
-            nev = row_events(row[:w], prev[:w], ds, (s << 32) + t0, marks, ev_at, ev_val, nev)
+        if code == SIGNED_VON_MISES and n_active == 3 and comps[0] == 0 and comps[1] == 1 and comps[2] == 3:
+            nev = _plane_signed_rows(tile[1], forces, channels, w, t0, prev, row, ds, peak, flags, ev_at, ev_val,
+                                     nev)
             if nev < 0:
                 return -1
-            for jj in range(w):        # per point, not a reduction: vectorised
-                peak[jj] = max(peak[jj], abs(row[jj]))
-            prev, row = row, prev
+            if n % 2:          # the rows swapped an odd number of times: the last is in ``row``
+                prev, row = row, prev
+        else:
+            for s in range(n):
+                tile_measure(tile, n_active, forces[s], w, code, row)
+                nev = row_events(row[:w], prev[:w], ds, (s << 32) + t0, flags, ev_at, ev_val, nev)
+                if nev < 0:
+                    return -1
+                for jj in range(w):        # per point, not a reduction: vectorised
+                    peak[jj] = max(peak[jj], abs(row[jj]))
+                prev, row = row, prev
         for jj in range(w):
             last_row[t0 + jj] = prev[jj]
             top = max(top, peak[jj])
     abs_max[0] = top
+    return nev
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def _plane_signed_rows(ut, forces, channels, w, t0, prev, row, ds, peak, flags, ev_at, ev_val, nev):
+    """The rows of a plane-stress tile under signed von Mises (``start_tile``'s ``ut``: rows of
+    sxx, syy, txy per channel), each in one branch-free loop over the points that superposes
+    (``channel_sum``, the forces as a tuple), measures (``_plane_signed_von_mises``), decides
+    the reversal (``reversal``) and keeps the peak: the operations of ``tile_measure`` and
+    ``row_events``, so the same bits, but the sums and the row never leave the registers.
+    The few points outside the fast form's range (NaN there, no event) are measured by the
+    careful route afterwards, as ``tile_measure`` does, and tested again. ``prev`` and ``row``
+    swap after each row (the last row ends in ``prev`` when the rows are even in number, in
+    ``row`` when odd). Returns the event count, or -1 if a stress is NaN or infinite."""
+    nc = len(channels)
+    for s in range(forces.shape[0]):
+        f = to_fixed_tuple(forces[s], len(channels))
+        bad = np.uint8(0)
+        for jj in range(w):            # branch-free: vectorised
+            x = _plane_signed_von_mises(channel_sum(ut, 0, f, jj), channel_sum(ut, nc, f, jj),
+                                        channel_sum(ut, 2 * nc, f, jj))
+            flags[jj], ds[jj] = reversal(x, prev[jj], ds[jj])
+            bad |= np.uint8(x != x)
+            row[jj] = x
+            a = abs(x)
+            peak[jj] = a if a > peak[jj] else peak[jj]
+        for jj in range(w if bad else 0):
+            if row[jj] != row[jj]:
+                x = _scaled_measure(SIGNED_VON_MISES, channel_sum(ut, 0, f, jj), channel_sum(ut, nc, f, jj), 0.0,
+                                    channel_sum(ut, 2 * nc, f, jj), 0.0, 0.0)
+                if (x - x) != 0.0:
+                    return -1
+                flags[jj], ds[jj] = reversal(x, prev[jj], ds[jj])
+                row[jj] = x
+                peak[jj] = max(peak[jj], abs(x))
+        nev = list_events(flags, w, prev, (s << 32) + t0, ev_at, ev_val, nev)
+        prev, row = row, prev
     return nev

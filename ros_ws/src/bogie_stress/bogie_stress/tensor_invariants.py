@@ -37,6 +37,10 @@ import math
 import numba
 import numpy as np
 from bogie_common.channel_threads import ChannelPool
+from llvmlite import ir
+from numba import types
+from numba.core import cgutils
+from numba.extending import intrinsic
 
 #: Component order of the last axis of every tensor array in this package.
 COMPONENTS = ("sxx", "syy", "szz", "txy", "tyz", "tzx")
@@ -138,6 +142,19 @@ def _principal_stresses(tensors, out):
                                                      tensors[i, 3], tensors[i, 4], tensors[i, 5])
 
 
+@intrinsic
+def fma(typingctx, a, b, c):
+    """``a * b + c`` rounded once (IEEE 754 fusedMultiplyAdd; LLVM ``llvm.fma``: one vfmadd on a CPU
+    with FMA, a correctly rounded library call on one without, so the bits are the same on both).
+    The superposition's sums are chains of it: half the instructions of a multiply and an add,
+    and one rounding less per channel."""
+    def codegen(context, builder, signature, args):
+        f64 = ir.DoubleType()
+        fn = cgutils.get_or_insert_function(builder.module, ir.FunctionType(f64, [f64, f64, f64]), "llvm.fma.f64")
+        return builder.call(fn, args)
+    return types.float64(types.float64, types.float64, types.float64), codegen
+
+
 #: Points per tile of the superposition kernel. Each loop over a tile has a fixed cost (its
 #: set-up, the vector loop's remainder), paid per sample: 512 points make it small beside the
 #: loop (tile_measure per point-sample, built-in frame, under load: 9.3 ns at 128 points, 7.8
@@ -164,7 +181,13 @@ def tile_scratch(n_channels):
     """Working memory of :func:`start_tile` / :func:`tile_measure`: the 6 component sums of a
     tile, its unit tensors of the non-zero components (row a * n_channels + k: component
     ``comps[a]`` of channel k) and those components."""
-    return (np.zeros((6, TILE_POINTS)), np.empty((6 * n_channels, TILE_POINTS)), np.empty(6, dtype=np.int64))
+    return (np.zeros((6, TILE_POINTS)), np.empty((6 * n_channels, TILE_POINTS + _ROW_PAD)), np.empty(6, dtype=np.int64))
+
+
+# Padding of the rows of a tile's unit tensors: rows a multiple of 4 kB apart fall in one set of
+# the L1 cache (and alias in the store buffer), so the 3 x 6 rows a point reads would evict
+# each other; one cache line more sets them apart.
+_ROW_PAD = 8
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
@@ -187,15 +210,27 @@ def start_tile(unit, t0, w, tile):
     return n_active
 
 
+@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def channel_sum(ut, r, forces, jj):
+    """Component ``r // n`` of point ``jj`` of a tile (``start_tile``'s rows ``r .. r + n - 1``)
+    under ``forces``, a tuple of the n channels' forces (its length a compile-time constant, so
+    this loop is unrolled and a loop over points around it is vectorised): the operations of
+    :func:`tile_measure`'s sums, point by point."""
+    acc = forces[0] * ut[r, jj]
+    for k in range(1, len(forces)):
+        acc = fma(forces[k], ut[r + k, jj], acc)
+    return acc
+
+
 @numba.njit(cache=True, nogil=True, error_model="numpy")
 def tile_measure(tile, n_active, forces, w, code, row):
     """row[jj] = measure ``code`` of sum_k forces[k] unit[k, :, t0 + jj], jj < w: one sample
     (``forces`` its channels) of the tile ``start_tile`` prepared.
 
-    The tile's non-zero components are summed over the channels (each sum from 0.0, channel
-    by channel, as a plain loop would, two channels per pass over the sum; a zero component
-    is a sum of zeros, +0.0 whatever the forces, so it is not summed), then reduced to the
-    measure; both loops run along the points, contiguous and branch-free, so the compiler
+    The tile's non-zero components are summed over the channels (:func:`channel_sum`'s
+    operations: the first channel's product, then one :func:`fma` per channel, in channel
+    order; two channels per pass over the sum; a zero component is not summed, its sum is
+    0.0), then reduced to the measure; both loops run along the points, contiguous and branch-free, so the compiler
     vectorises them (Smith's form needs arccos and cos, which it does not). The arrays are
     indexed in place, never sliced: a view per loop and call cost more than the loop over a
     tile. Plane stress (szz, tyz, tzx zero at every point of the tile, as at every shell
@@ -218,19 +253,19 @@ def tile_measure(tile, n_active, forces, w, code, row):
         f = forces[0]
         if n_channels == 1:
             for jj in range(w):
-                acc[c, jj] = 0.0 + f * ut[r, jj]
+                acc[c, jj] = f * ut[r, jj]
             continue
         g = forces[1]
         for jj in range(w):
-            acc[c, jj] = (0.0 + f * ut[r, jj]) + g * ut[r + 1, jj]
+            acc[c, jj] = fma(g, ut[r + 1, jj], f * ut[r, jj])
         for k in range(2, n_channels - 1, 2):
             f, g = forces[k], forces[k + 1]
             for jj in range(w):
-                acc[c, jj] = (acc[c, jj] + f * ut[r + k, jj]) + g * ut[r + k + 1, jj]
+                acc[c, jj] = fma(g, ut[r + k + 1, jj], fma(f, ut[r + k, jj], acc[c, jj]))
         if n_channels % 2:
             f = forces[n_channels - 1]
             for jj in range(w):
-                acc[c, jj] += f * ut[r + n_channels - 1, jj]
+                acc[c, jj] = fma(f, ut[r + n_channels - 1, jj], acc[c, jj])
     if code == VON_MISES:    # one loop per measure: no test of ``code`` per tensor
         for jj in range(w):
             vm = _von_mises(acc[0, jj], acc[1, jj], acc[2, jj], acc[3, jj], acc[4, jj], acc[5, jj])

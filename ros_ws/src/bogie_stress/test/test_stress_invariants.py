@@ -198,3 +198,17 @@ def test_fused_superposition_equals_matrix_product_then_lapack(n_channels, n_poi
     expected = np.where(np.abs(s[..., 2]) > np.abs(s[..., 0]), 1.0, -1.0)
     np.testing.assert_array_equal(np.sign(signed[clear]), expected[clear])
     assert np.all(signed[:, 0] > 0)                   # pure shear: the tie takes +
+
+
+def test_superposition_rounds_once_per_channel():
+    """Each channel's term is added by a fused multiply-add (one rounding): with a = 1 + 2^-27,
+    a * a - (1 + 2^-26) is exactly 2^-54 (Python's exact fractions agree), which the sum gives,
+    where rounding the product first would leave 0."""
+    from fractions import Fraction
+    a = 1.0 + 2.0 ** -27
+    unit = np.zeros((2, 1, 6))
+    unit[:, 0, 0] = [1.0, a]                       # uniaxial: von Mises = |sxx| exactly
+    forces = np.array([[-(1.0 + 2.0 ** -26), a]])
+    exact = Fraction(forces[0, 0]) * Fraction(unit[0, 0, 0]) + Fraction(forces[0, 1]) * Fraction(unit[1, 0, 0])
+    assert exact == Fraction(2) ** -54 and forces[0, 0] * unit[0, 0, 0] + forces[0, 1] * unit[1, 0, 0] == 0.0
+    assert superposed_measure(unit, forces, "von_mises")[0, 0] == 2.0 ** -54

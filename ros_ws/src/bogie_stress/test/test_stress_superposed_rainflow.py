@@ -129,3 +129,24 @@ def test_monitor_refuses_an_implausible_deferred_block_as_the_formed_one(frame_p
     assert results[0][:3] == results[1][:3] and results[0][0] == "implausible"
     for name, value in results[0][3].items():
         np.testing.assert_array_equal(value, results[1][3][name])
+
+
+@pytest.mark.parametrize("n_channels", [1, 5, 6])
+def test_fused_points_outside_the_fast_range_and_any_channel_count_count_as_formed(n_channels, damaging_sn):
+    """Plane-stress points whose stress leaves the fast form's range (a point without stress, one
+    at 1e-160 of the others' size: von Mises squared would underflow, one near 1e160: it would
+    overflow) are measured by the careful route inside the fused loop too, and tables of 1, 5
+    and 6 channels (the loop is compiled per channel count) give the formed path's counts."""
+    rng = np.random.default_rng(n_channels)
+    tensors = rng.normal(0, 2e6, (n_channels, 200, 6))
+    tensors[:, :, [2, 4, 5]] = 0.0
+    tensors[:, 7] = 0.0
+    tensors[:, 130] *= 1e-160
+    tensors[:, 140] *= 1e154
+    table = table_of(tensors, "CQUAD4")
+    model = build_model(sn_values(damaging_sn))
+    f = forces(300, seed=11)[:, :n_channels]
+    f[40:45] = 0.0                        # a few rows of no load at all: every point out of range
+    reference = counted(table, f, "signed_von_mises", [0, 300], model, 1, fused=False)
+    assert reference.cycles_counted[7] == 0 and reference.cycles_counted[[130, 140]].min() > 0
+    assert_same(counted(table, f, "signed_von_mises", [0, 100, 101, 300], model, 1, fused=True), reference)
