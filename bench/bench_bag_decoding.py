@@ -20,7 +20,9 @@ the wall clock to other processes on a shared machine), best of ``--repeat``, of
   ``bogie_recording.cdr_batch``) and message by message (the batch turned off: the
   generated per-message decoder of ``bogie_recording.cdr``);
 * the peers: the ``mcap`` package's reader (records only, no decoding) and mcap-ros2-support
-  (``read_messages`` without ``numpy_arrays``: fields as Python values), one pass.
+  (``read_messages`` without ``numpy_arrays``: fields as Python values), one pass;
+* the reader as it was at ``--before`` (default d51b758, read from git with ``git archive``
+  and imported under its own name; left out without git history), in the same turns.
 
 It prints MB/s of file bytes, where a MB of file goes in CPU ms (reading, zstd, CRC, the
 walk's Python per file, decoding per block) and the target met / NOT met; then, per bag
@@ -36,8 +38,13 @@ MB/s.
 from __future__ import annotations
 
 import argparse
+import importlib
+import io
 import os
 import struct
+import subprocess
+import sys
+import tarfile
 import tempfile
 import time
 import zlib
@@ -57,6 +64,29 @@ TARGET_MB_S = 200.0
 RECORDER_ZSTD_LEVEL = 3
 FORCE_TOPIC = "/bogie/forces"
 T0_NS = 1_700_000_000 * 10 ** 9
+REPO = Path(__file__).resolve().parents[1]
+PACKAGE = "ros_ws/src/bogie_recording"
+#: main before issue 14 item 4's last round (the reader that walked the summary, zlib's CRC,
+#: a column of messages per nested type)
+BEFORE_COMMIT = "d51b758"
+
+
+def load_before(commit: str):
+    """bogie_recording's reader as it was at ``commit`` (``git archive`` into a temporary
+    directory), imported beside today's as ``bogie_recording_<commit>`` (its own modules and
+    caches); returns (bag_reader module, None) or (None, reason)."""
+    try:
+        tar = subprocess.run(["git", "-C", str(REPO), "archive", commit, f"{PACKAGE}/bogie_recording"],
+                             check=True, capture_output=True).stdout
+    except (OSError, subprocess.CalledProcessError) as exc:
+        return None, f"git archive {commit} failed ({exc})"
+    root = Path(tempfile.mkdtemp(prefix="bench_bag_decoding_before_"))
+    with tarfile.open(fileobj=io.BytesIO(tar)) as archive:
+        archive.extractall(root, filter="data")
+    name = f"bogie_recording_{commit}"
+    (root / PACKAGE / "bogie_recording").rename(root / name)
+    sys.path.insert(0, str(root))
+    return importlib.import_module(f"{name}.bag_reader"), None
 
 
 def load() -> str:
@@ -102,13 +132,17 @@ def decompress_into(zstd: zstandard.ZstdDecompressor, packed: bytes, out: memory
         got += n
 
 
-def measure(name: str, bags: list[str], repeat: int) -> float:
-    """Print one bag set's figures; returns the shipped reader's MB/s of file bytes."""
+def measure(name: str, bags: list[str], repeat: int, before=None) -> float:
+    """Print one bag set's figures (with ``before``, (commit, its bag_reader module), the older
+    code's ``read_messages`` in the same turns); returns the shipped reader's MB/s of file bytes."""
+    commit, older_reader = before or (None, None)
     files = [f for bag in bags for f in bag_files(bag)]
     file_mb = sum(os.path.getsize(f) for f in files) / 1e6
     chunks = chunks_of(files)
     raw_mb = sum(size for _, size, _, _ in chunks) / 1e6
     blocks = sum(count(read_messages(bag, [FORCE_TOPIC], numpy_arrays=True)) for bag in bags)
+    if older_reader is not None:            # its decoders made before the timed turns, as ours
+        assert sum(count(older_reader.read_messages(bag, [FORCE_TOPIC], numpy_arrays=True)) for bag in bags) == blocks
     zstd = zstandard.ZstdDecompressor()
     plain = [zstd.decompress(packed, max_output_size=size) if kind == "zstd" else packed
              for packed, size, _, kind in chunks]
@@ -149,6 +183,10 @@ def measure(name: str, bags: list[str], repeat: int) -> float:
         for bag in bags:
             count(read_messages(bag, [FORCE_TOPIC]))
 
+    def older():
+        for bag in bags:
+            count(older_reader.read_messages(bag, [FORCE_TOPIC], numpy_arrays=True))
+
     rows = cpu_ms([("read the files", read_files),
                    ("zstd decompression of the chunks (reused buffer)", decompress),
                    ("CRC-32 of the chunks, zlib", lambda: [zlib.crc32(p) for p in plain]),
@@ -156,7 +194,8 @@ def measure(name: str, bags: list[str], repeat: int) -> float:
                    ("walk (iter_raw_records)", walk),
                    ("read_messages, numpy (shipped)", shipped),
                    ("read_messages, numpy, message by message", one_by_one),
-                   ("peer: mcap reader (records, no decoding)", mcap_reader)], repeat)
+                   ("peer: mcap reader (records, no decoding)", mcap_reader)]
+                  + ([(f"read_messages, numpy, the code at {commit}", older)] if before else []), repeat)
     rows += cpu_ms([("peer: mcap-ros2-support decoding", mcap_ros2)], 1)
     times = dict(rows)
     print(f"\n{name}: {len(files)} files, {len(chunks)} chunks, {file_mb:.2f} MB on disk, {raw_mb:.2f} MB "
@@ -181,6 +220,10 @@ def measure(name: str, bags: list[str], repeat: int) -> float:
     print(f"  shipped {one_ms / shipped_ms:.2f}x message by message, {peer_ms / shipped_ms:.1f}x mcap-ros2-support, "
           f"{times['peer: mcap reader (records, no decoding)'] / shipped_ms:.2f}x mcap's reader without decoding; "
           f"zstd is {times['zstd decompression of the chunks (reused buffer)'] / shipped_ms:.0%} of the time")
+    if before is not None:
+        older_ms = times[f"read_messages, numpy, the code at {commit}"]
+        print(f"  against the code at {commit} in the same turns: {older_ms:.1f} -> {shipped_ms:.1f} ms CPU "
+              f"({file_mb / older_ms * 1e3:.1f} -> {ours:.1f} MB/s, {older_ms / shipped_ms:.2f}x)")
     print(f"  bag decoding, {name}: {ours:.1f} MB/s per core   "
           f"{'met' if ours >= TARGET_MB_S else 'NOT met'} (target >= {TARGET_MB_S:g} MB/s of file bytes)")
     return ours
@@ -229,6 +272,9 @@ def main() -> None:
                         help="the demo's recording, measured when it is there")
     parser.add_argument("--repeat", type=int, default=5, help="passes per figure; the best is printed")
     parser.add_argument("--no-levels", action="store_true", help="leave out the table of compressions")
+    parser.add_argument("--before", default=BEFORE_COMMIT,
+                        help=f"git commit of the reader to compare with in the same turns (default {BEFORE_COMMIT}; "
+                             f"'' for none)")
     args = parser.parse_args()
     print(f"bench_bag_decoding: {os.cpu_count()} cores; {load()}")
     summary = []
@@ -248,8 +294,12 @@ def main() -> None:
                 ("10 kHz bag", "10 kHz bag (blocks of 1,000)", [str(ten_khz)])]
         if args.demo_bag.exists():
             sets.append((f"demo bag {args.demo_bag}", f"the demo's bag {args.demo_bag}", [str(args.demo_bag)]))
+        module, reason = load_before(args.before) if args.before else (None, "--before ''")
+        before = (args.before, module) if module is not None else None
+        if before is None:
+            print(f"(the code before left out: {reason})")
         for name, what, bags in sets:
-            summary.append((what, measure(name, bags, args.repeat)))
+            summary.append((what, measure(name, bags, args.repeat, before)))
         if not args.no_levels:
             for name, _, bags in sets:
                 levels(name, bags, max(1, min(3, args.repeat)))
