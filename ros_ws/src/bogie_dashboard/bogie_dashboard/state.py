@@ -53,6 +53,7 @@ LEVEL_NAMES = {0: "OK", 1: "WARN", 2: "ERROR", 3: "STALE"}
 BOGIE_TOPICS = {"fatigue": topics.FATIGUE_STATE, "stress": topics.STRESS, "forces": topics.FORCES}
 
 _MAX_VALUES_PER_STATUS = 16
+_ROWS_PER_CALL = 100      # hotspots per json.dumps call (see DashboardState._fatigue_text)
 _MAX_TEXT = 200
 
 
@@ -376,7 +377,7 @@ class DashboardState:
         bogies = []
         for view, fatigue, text, stress, forces, labels, measure, motion in taken:
             if fatigue is not None and text is None:
-                text = encode_json(self._fatigue_json(fatigue))
+                text = self._fatigue_text(fatigue)
                 with self._lock:
                     if view.fatigue is fatigue:
                         view.fatigue_text = text
@@ -407,6 +408,16 @@ class DashboardState:
 
     def _topics(self, now: float) -> dict[str, dict]:
         return {topic: entry.json(now) for topic, entry in self._received.items()}
+
+    @classmethod
+    def _fatigue_text(cls, f: FatigueSummary) -> str:
+        """:meth:`_fatigue_json` as JSON text, its hotspots encoded ``_ROWS_PER_CALL`` at a time:
+        json.dumps holds the GIL for the whole of one call (16 ms for 1,000 hotspots on a loaded
+        core), which a web request or, in one process, the graph would wait for."""
+        fatigue = cls._fatigue_json(f)
+        rows = fatigue.pop("hotspots")
+        listed = ",".join(encode_json(rows[i:i + _ROWS_PER_CALL])[1:-1] for i in range(0, len(rows), _ROWS_PER_CALL))
+        return f'{encode_json(fatigue)[:-1]},"hotspots":[{listed}]}}'
 
     @staticmethod
     def _fatigue_json(f: FatigueSummary) -> dict:

@@ -311,3 +311,17 @@ def test_dropped_blocks_are_the_gaps_in_a_runs_sequence_numbers():
     seen = state.snapshot()["topics"]["/bogie/stress"]
     assert seen["count"] == 6 and seen["dropped"] == 2 + 1   # 2 and 3 of run a, 1 of run b
     assert state.snapshot()["topics"]["/bogie/forces"]["dropped"] == 0
+
+
+@pytest.mark.parametrize("n", [0, 1, 100, 250])
+def test_the_fatigue_text_encoded_in_pieces_is_the_json_of_the_whole(n):
+    rng = np.random.default_rng(n)
+    values = {name: rng.random(n).tolist() for name in (
+        "damage_closed", "damage_with_residue", "cycles_counted", "max_range_pa", "damage_rate_per_km",
+        "damage_rate_per_hour", "remaining_life_km", "remaining_life_hours")}
+    values["remaining_life_km"][:1] = [math.inf] * min(n, 1)
+    f = summary(element_ids=list(range(n)), points=[f"z{i}" for i in range(n)], labels=[f"w{i}" for i in range(n)],
+                critical_index=0, **values)
+    text = DashboardState._fatigue_text(f)
+    assert json.loads(text) == json.loads(json.dumps(DashboardState._fatigue_json(f), allow_nan=False))
+    assert len(json.loads(text)["hotspots"]) == n
