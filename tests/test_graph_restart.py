@@ -56,18 +56,23 @@ def write_bag(folder) -> None:
     writer.close()
 
 
+def write_config(path, bag, ckpt, small_table, damaging_sn, *, rate: float, every_blocks: int):
+    """replay (at ``rate``) -> stress -> fatigue with a checkpoint every ``every_blocks`` blocks."""
+    path.write_text(yaml.safe_dump({
+        "replay_node": {"ros__parameters": {"file": str(bag), "rate": rate, "wait_for_subscribers": 2}},
+        "stress_node": {"ros__parameters": {"table_path": str(small_table)}},
+        "fatigue_node": {"ros__parameters": {"sn": dict(damaging_sn), "publish_rate_hz": 5.0, "checkpoint": {
+            "path": str(ckpt), "every_blocks": every_blocks, "interval_s": 0.0}}},
+    }, sort_keys=False))
+    return path
+
+
 @pytest.mark.slow
 def test_ten_kills_and_restarts_give_the_damage_of_one_uninterrupted_run(ros_domain_id, tmp_path, small_table,
                                                                           damaging_sn):
     bag, ckpt = tmp_path / "bag", tmp_path / "state" / "fatigue.ckpt"
     write_bag(bag)
-    config = tmp_path / "restart.yaml"
-    config.write_text(yaml.safe_dump({
-        "replay_node": {"ros__parameters": {"file": str(bag), "rate": 2.0, "wait_for_subscribers": 2}},
-        "stress_node": {"ros__parameters": {"table_path": str(small_table)}},
-        "fatigue_node": {"ros__parameters": {"sn": dict(damaging_sn), "publish_rate_hz": 5.0, "checkpoint": {
-            "path": str(ckpt), "every_blocks": 3, "interval_s": 0.0}}},
-    }, sort_keys=False))
+    config = write_config(tmp_path / "restart.yaml", bag, ckpt, small_table, damaging_sn, rate=2.0, every_blocks=3)
     reference = life(bag, config)
     assert reference.blocks_accepted == N_BLOCKS and max(reference.damage_with_residue) > 0
     env = dict(os.environ, ROS_DOMAIN_ID=str(ros_domain_id))
@@ -145,13 +150,9 @@ def test_a_sigint_stops_the_one_process_graph_between_callbacks_and_the_resumed_
 
     bag, ckpt = tmp_path / "bag", tmp_path / "state" / "fatigue.ckpt"
     write_bag(bag)
-    config = tmp_path / "interrupted.yaml"
-    config.write_text(yaml.safe_dump({
-        "replay_node": {"ros__parameters": {"file": str(bag), "rate": 4.0, "wait_for_subscribers": 2}},
-        "stress_node": {"ros__parameters": {"table_path": str(small_table)}},
-        "fatigue_node": {"ros__parameters": {"sn": dict(damaging_sn), "publish_rate_hz": 5.0, "checkpoint": {
-            "path": str(ckpt), "every_blocks": 1000, "interval_s": 0.0}}},   # written when the node ends
-    }, sort_keys=False))
+    # The checkpoint written when the node ends, not before.
+    config = write_config(tmp_path / "interrupted.yaml", bag, ckpt, small_table, damaging_sn, rate=4.0,
+                          every_blocks=1000)
     monkeypatch.setenv("ROS_DOMAIN_ID", str(ros_domain_id))
     ended = run_fresh_interpreter(_INTERRUPTED_GRAPH, config, timeout_s=300)
     started, returned = ended["at_destroy"]
