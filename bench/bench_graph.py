@@ -65,6 +65,7 @@ jobs): figures are noisy; the load average is printed.
     python bench/bench_graph.py --quick --sample-rate-hz 1000   # the former workload: 1 kHz, 100 per block
     python bench/bench_graph.py --quick --block-size 250 --skip-processes   # longer blocks
     python bench/bench_graph.py --work-only    # only "Work per block" (each node's callback, no DDS)
+    python bench/bench_graph.py --hop          # only one hop of stress blocks between two processes, both transports
     python bench/bench_graph.py --quick --executors events --skip-in-process --block-size 250   # across processes
 """
 from __future__ import annotations
@@ -439,6 +440,121 @@ def run_across_processes(params: Path, duration_s: float, timeout_s: float, log_
     return Run(timeline, poller)
 
 
+# ---------------------------------------------------------------------------- one hop
+HOP_BLOCKS = {100: (300, 0.01), 1000: (60, 0.1)}   # samples per block: (blocks, period [s]), live at 1x
+
+
+def hop_publisher(domain_id: int, n_blocks: int, period_s: float, samples: int) -> None:
+    """Publish ``n_blocks`` StressBlocks of ``samples`` x HOTSPOTS, one every ``period_s``, each
+    stamped with the wall clock (the subscriber's latency); print the process's CPU per block."""
+    import json
+
+    import rclpy
+    from bogie_common.message_arrays import set_array
+    from bogie_common.qos import BLOCK_QOS
+    from bogie_msgs.msg import StressBlock
+
+    rclpy.init(domain_id=domain_id)
+    node = rclpy.create_node("bench_hop_publisher")
+    pub = node.create_publisher(StressBlock, "/bench/hop", BLOCK_QOS)
+    while pub.get_subscription_count() < 1:
+        time.sleep(0.01)
+    time.sleep(0.5)
+    data = np.random.default_rng(0).normal(0.0, 1e8, samples * HOTSPOTS)
+    cpu0, t0 = time.process_time(), time.monotonic()
+    for i in range(n_blocks):
+        msg = StressBlock(n_samples=samples, sequence=i, element_ids=list(range(HOTSPOTS)))
+        set_array(msg, "data_pa", data, "d")
+        msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(time.time_ns(), 10 ** 9)
+        pub.publish(msg)
+        time.sleep(max(0.0, t0 + (i + 1) * period_s - time.monotonic()))
+    print(json.dumps({"publisher_cpu_s": (time.process_time() - cpu0) / n_blocks}), flush=True)
+    time.sleep(1.0)
+    node.destroy_node()
+    rclpy.shutdown()
+
+
+def hop_subscriber(domain_id: int, n_blocks: int) -> None:
+    """Receive the publisher's blocks on an EventsExecutor; print latency and CPU per block."""
+    import json
+
+    import rclpy
+    from bogie_common.node_main import make_executor
+    from bogie_common.qos import BLOCK_QOS
+    from bogie_msgs.msg import StressBlock
+
+    rclpy.init(domain_id=domain_id)
+    node = rclpy.create_node("bench_hop_subscriber")
+    latency, cpu0 = [], []
+
+    def on_block(msg):
+        latency.append(time.time_ns() - msg.header.stamp.sec * 10 ** 9 - msg.header.stamp.nanosec)
+        if not cpu0:
+            cpu0.append(time.process_time())
+
+    node.create_subscription(StressBlock, "/bench/hop", on_block, BLOCK_QOS)
+    executor = make_executor("events")
+    executor.add_node(node)
+    deadline = time.monotonic() + 120.0
+    while len(latency) < n_blocks and time.monotonic() < deadline:
+        executor.spin_once(timeout_sec=0.05)
+    counted = np.array(latency[10:] or latency or [np.nan]) / 1e9   # the first 10: discovery, warm-up
+    cpu_s = (time.process_time() - cpu0[0]) / (len(latency) - 1) if len(latency) > 1 else np.nan
+    print(json.dumps({"received": len(latency), "subscriber_cpu_s": cpu_s, "p50_s": float(np.percentile(counted, 50)),
+                      "p99_s": float(np.percentile(counted, 99))}), flush=True)
+    executor.shutdown()
+    node.destroy_node()
+    rclpy.shutdown()
+
+
+def hop(samples: int, tuned: bool) -> dict:
+    """One hop of stress blocks between two processes (``--hop-role``), the node processes'
+    environment (``tuned``) or Fast DDS's and glibc's defaults; their figures."""
+    import json
+    import subprocess
+
+    from bogie_bringup.process_graph import node_environment
+
+    n_blocks, period_s = HOP_BLOCKS[samples]
+    env = node_environment(dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE=os.environ.get(
+        "ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")), tuned=tuned)
+    domain = str(next_domain_id())
+    me = [sys.executable, __file__, "--hop-role"]
+    roles = [subprocess.Popen(me + ["sub", domain, str(n_blocks)], env=env, stdout=subprocess.PIPE, text=True),
+             subprocess.Popen(me + ["pub", domain, str(n_blocks), str(period_s), str(samples)], env=env,
+                              stdout=subprocess.PIPE, text=True)]
+    out = {}
+    for role in roles:
+        text, _ = role.communicate(timeout=300)
+        out.update(json.loads(next(line for line in text.splitlines() if line.startswith("{"))))
+    out["sent"] = n_blocks
+    return out
+
+
+def print_hops(rounds: int = 2) -> None:
+    """The hop for blocks of 100 and 1000 samples, each environment in turn, ``rounds`` times."""
+    import subprocess
+
+    print(f"One hop: a publisher process -> an EventsExecutor subscriber process, StressBlocks of {HOTSPOTS:,} "
+          f"hotspots, RELIABLE KEEP_LAST 100, live; load average {os.getloadavg()[0]:.2f}")
+    print(f"{'samples/block':>13} {'MB':>5} {'environment':<24} {'p50 [ms]':>9} {'p99 [ms]':>9} "
+          f"{'pub CPU/blk':>11} {'sub CPU/blk':>11}")
+    for samples in HOP_BLOCKS:
+        for _ in range(rounds):
+            for tuned in (True, False):
+                label = "node_environment" if tuned else UNTUNED
+                try:
+                    r = hop(samples, tuned)
+                except (StopIteration, OSError, ValueError, subprocess.TimeoutExpired) as failure:
+                    print(f"{samples:13d} {label:<24} NO: {failure}")
+                    continue
+                lost = r["sent"] - r["received"]   # RELIABLE, KEEP_LAST 100: a writer's history overflows
+                print(f"{samples:13d} {samples * HOTSPOTS * 8 / 1e6:5.2f} {label:<24} {ms(r['p50_s'])} "
+                      f" {ms(r['p99_s'])} {ms(r['publisher_cpu_s'])}    {ms(r['subscriber_cpu_s'])}"
+                      + (f"   NO: {lost} of {r['sent']} blocks lost" if lost else ""), flush=True)
+
+
+
 # --------------------------------------------------------------------------- stage costs
 def stage_costs(params: Path, log: Path, n_blocks: int = 30) -> list[tuple[str, float]]:
     """Per-block cost [s] of each node's work, called directly (no DDS, no executor).
@@ -672,6 +788,11 @@ def print_costs(costs: list[tuple[str, float]]) -> None:
 
 def main(argv=None) -> int:
     global SAMPLE_RATE_HZ, WARMUP_BLOCKS, BLOCK_SIZE
+    argv = sys.argv[1:] if argv is None else argv
+    if argv[:1] == ["--hop-role"]:   # a process of ``hop``
+        role, *values = argv[1:]
+        (hop_publisher if role == "pub" else hop_subscriber)(*(float(v) if "." in v else int(v) for v in values))
+        return 0
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--quick", action="store_true", help="10 s live runs, 20 s of forces as fast as possible")
     parser.add_argument("--live-s", type=float, help="force time of each live run [s]")
@@ -683,6 +804,9 @@ def main(argv=None) -> int:
                         help="stress_node measure (default: the default scenario's signed_von_mises)")
     parser.add_argument("--skip-processes", action="store_true", help="only the in-process runs")
     parser.add_argument("--skip-in-process", action="store_true", help="only the runs across processes")
+    parser.add_argument("--hop", action="store_true",
+                        help="only one hop of stress blocks between two processes, with the node processes' "
+                             f"environment and on '{UNTUNED}', in turns, then stop")
     parser.add_argument("--skip-untuned", action="store_true",
                         help=f"no rows '{UNTUNED}' (node processes on Fast DDS's and glibc's own defaults)")
     parser.add_argument("--multi", action="store_true", help="also rclpy's MultiThreadedExecutor in one process")
@@ -704,6 +828,9 @@ def main(argv=None) -> int:
     live_s = args.live_s or (10.0 if args.quick else 30.0)
     afap_s = args.afap_s or (20.0 if args.quick else 60.0)
     cores = len(os.sched_getaffinity(0))
+    if args.hop:
+        print_hops()
+        return 0
 
     table = hotspot_table()
     live_log, afap_log = force_log(live_s), force_log(afap_s)
