@@ -39,12 +39,9 @@ from __future__ import annotations
 
 import argparse
 import importlib
-import io
 import os
 import struct
 import subprocess
-import sys
-import tarfile
 import tempfile
 import time
 import zlib
@@ -56,6 +53,7 @@ from isal.isal_zlib import crc32
 from mcap.reader import make_reader
 
 from bogie_bringup.fleet import synthetic
+from code_at import package_at
 from bogie_recording import bag_reader
 from bogie_recording.bag_reader import bag_files, iter_raw_records, read_messages
 
@@ -65,28 +63,20 @@ RECORDER_ZSTD_LEVEL = 3
 FORCE_TOPIC = "/bogie/forces"
 T0_NS = 1_700_000_000 * 10 ** 9
 REPO = Path(__file__).resolve().parents[1]
-PACKAGE = "ros_ws/src/bogie_recording"
 #: main before issue 14 item 4's last round (the reader that walked the summary, zlib's CRC,
 #: a column of messages per nested type)
 BEFORE_COMMIT = "d51b758"
 
 
 def load_before(commit: str):
-    """bogie_recording's reader as it was at ``commit`` (``git archive`` into a temporary
-    directory), imported beside today's as ``bogie_recording_<commit>`` (its own modules and
-    caches); returns (bag_reader module, None) or (None, reason)."""
+    """bogie_recording's reader as it was at ``commit`` (``code_at.package_at``), imported beside
+    today's as ``bogie_recording_<commit>`` (its own modules and caches); returns (bag_reader
+    module, None) or (None, reason)."""
     try:
-        tar = subprocess.run(["git", "-C", str(REPO), "archive", commit, f"{PACKAGE}/bogie_recording"],
-                             check=True, capture_output=True).stdout
+        package = package_at(commit, "ros_ws/src", "bogie_recording")
     except (OSError, subprocess.CalledProcessError) as exc:
         return None, f"git archive {commit} failed ({exc})"
-    root = Path(tempfile.mkdtemp(prefix="bench_bag_decoding_before_"))
-    with tarfile.open(fileobj=io.BytesIO(tar)) as archive:
-        archive.extractall(root, filter="data")
-    name = f"bogie_recording_{commit}"
-    (root / PACKAGE / "bogie_recording").rename(root / name)
-    sys.path.insert(0, str(root))
-    return importlib.import_module(f"{name}.bag_reader"), None
+    return importlib.import_module(f"{package.__name__}.bag_reader"), None
 
 
 def load() -> str:
