@@ -73,7 +73,7 @@ def load_before(commit: str):
     today's as ``bogie_recording_<commit>`` (its own modules and caches); returns (bag_reader
     module, None) or (None, reason)."""
     try:
-        package = package_at(commit, "ros_ws/src", "bogie_recording")
+        package = package_at(commit, "ros_ws/src/bogie_recording", "bogie_recording")
     except (OSError, subprocess.CalledProcessError) as exc:
         return None, f"git archive {commit} failed ({exc})"
     return importlib.import_module(f"{package.__name__}.bag_reader"), None
