@@ -7,7 +7,8 @@ units: time s, ms; force N, kN, MN. Rejected with the file and line named: missi
 units, non-numeric or non-finite values, non-increasing time, gaps (a step differing from the
 first step by more than ``gap_tolerance`` of it) and unknown channel names.
 
-Both readers stream: memory is one block, whatever the file size. MCAP files and bag folders are
+Both readers stream: memory is one block (and, for CSV, one chunk of CSV_CHUNK_ROWS rows,
+parsed at once by numpy's C reader), whatever the file size. MCAP files and bag folders are
 read by the project's one tolerant reader, ``bogie_recording.bag_reader``. Blocks from MCAP keep
 their recorded stream identity (source name, run id, sequence; bogie_common.stream_integrity),
 so a replay is judged by the same rules as the live run.
@@ -16,7 +17,9 @@ from __future__ import annotations
 
 import csv
 import dataclasses
+import itertools
 import math
+import warnings
 from pathlib import Path
 from typing import Iterator, Mapping, Sequence
 
@@ -93,10 +96,51 @@ def _parse_header(cell: str, units: Mapping[str, float], where: str) -> tuple[st
     return name.strip(), units[unit]
 
 
+#: Rows of a CSV log parsed at once (numpy's C reader; a Python float() per value cost 7 us per
+#: sample, 0.7 ms per block of 100 at 10 kHz, two thirds of the replay node's work per block).
+CSV_CHUNK_ROWS = 8192
+
+
+def _parse_rows_slowly(path: Path, lines: list[str], first_lineno: int, width: int) -> tuple[np.ndarray, np.ndarray]:
+    """(values (n, width), line numbers) of CSV ``lines`` row by row with the csv module: blank
+    rows skipped, the first bad row raised with the file and line named."""
+    rows, linenos = [], []
+    for lineno, row in enumerate(csv.reader(lines), start=first_lineno):
+        if not row or all(not c.strip() for c in row):
+            continue
+        if len(row) != width:
+            raise ForceLogError(f"{path}:{lineno}: expected {width} values, got {len(row)}")
+        try:
+            values = [float(c) for c in row]
+        except ValueError:
+            raise ForceLogError(f"{path}:{lineno}: non-numeric value in {row!r}") from None
+        if not all(math.isfinite(v) for v in values):
+            raise ForceLogError(f"{path}:{lineno}: NaN or infinite value in {row!r}")
+        rows.append(values)
+        linenos.append(lineno)
+    return np.array(rows, dtype=np.float64).reshape(len(rows), width), np.array(linenos, dtype=np.int64)
+
+
+def _parse_rows(path: Path, lines: list[str], first_lineno: int, width: int) -> tuple[np.ndarray, np.ndarray]:
+    """(values (n, width), line numbers) of CSV ``lines``: numpy's C reader (``np.loadtxt``, which
+    rounds a decimal as Python's ``float`` does), or, for a chunk it cannot take whole (blank or
+    quoted rows, a bad row: its error is raised), the csv module row by row."""
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")   # "input contained no data": only blank rows
+            values = np.loadtxt(lines, delimiter=",", dtype=np.float64, ndmin=2, comments=None)
+    except (ValueError, UserWarning):
+        values = None
+    if values is None or values.shape != (len(lines), width) or not np.isfinite(values).all():  # blank rows skipped
+        return _parse_rows_slowly(path, lines, first_lineno, width)
+    return values, np.arange(first_lineno, first_lineno + len(lines))
+
+
 def read_csv_blocks(path: str | Path, block_size: int = 100, channel_map: Mapping[str, str] | None = None,
                     allowed: Sequence[str] | None = FORCE_CHANNELS,
                     gap_tolerance: float = 0.01) -> Iterator[ForceBlock]:
-    """Stream a force CSV as blocks of ``block_size`` samples (the last one may be shorter)."""
+    """Stream a force CSV as blocks of ``block_size`` samples (the last one may be shorter),
+    CSV_CHUNK_ROWS rows parsed at once (memory: a chunk and a block, whatever the file size)."""
     path = Path(path)
     if block_size < 1:
         raise ForceLogError(f"block_size: must be >= 1, got {block_size!r}")
@@ -105,8 +149,7 @@ def read_csv_blocks(path: str | Path, block_size: int = 100, channel_map: Mappin
     except OSError as exc:
         raise ForceLogError(f"{path}: cannot read force log: {exc.strerror}") from None
     with handle:
-        reader = csv.reader(handle)
-        header = next(reader, None)
+        header = next(csv.reader([handle.readline()]), None)
         if not header or len(header) < 2:
             raise ForceLogError(f"{path}:1: expected a header 'time [s],<channel> [kN],...'")
         tname, tscale = _parse_header(header[0], TIME_UNITS, f"{path}:1")
@@ -115,44 +158,47 @@ def read_csv_blocks(path: str | Path, block_size: int = 100, channel_map: Mappin
         cols = [_parse_header(c, FORCE_UNITS, f"{path}:1") for c in header[1:]]
         names = map_channels([c[0] for c in cols], channel_map, allowed, f"{path}:1")
         scales = np.array([c[1] for c in cols])
-        rows: list = []
-        times: list = []
-        period = None
-        last_t = None
-        start_t = None
-        for lineno, row in enumerate(reader, start=2):
-            if not row or all(not c.strip() for c in row):
+        pending = np.zeros((0, len(header)))   # parsed rows not yet in a block: time, then forces
+        period = last_t = None
+        lineno = 2
+        while True:
+            lines = list(itertools.islice(handle, CSV_CHUNK_ROWS))
+            if not lines:
+                break
+            values, linenos = _parse_rows(path, lines, lineno, len(header))
+            lineno += len(lines)
+            if not len(values):
                 continue
-            if len(row) != len(header):
-                raise ForceLogError(f"{path}:{lineno}: expected {len(header)} values, got {len(row)}")
-            try:
-                values = [float(c) for c in row]
-            except ValueError:
-                raise ForceLogError(f"{path}:{lineno}: non-numeric value in {row!r}") from None
-            if not all(math.isfinite(v) for v in values):
-                raise ForceLogError(f"{path}:{lineno}: NaN or infinite value in {row!r}")
-            t = values[0] * tscale
-            if last_t is not None:
-                step = t - last_t
-                if step <= 0:
-                    raise ForceLogError(f"{path}:{lineno}: time {t:g} s does not increase (previous {last_t:g} s)")
-                if period is None:
-                    period = step
-                elif abs(step - period) > gap_tolerance * period:
-                    raise ForceLogError(f"{path}:{lineno}: gap in time: step {step:g} s, the log's sample "
-                                        f"period is {period:g} s")
-            last_t = t
-            if start_t is None:
-                start_t = t
-            times.append(t)
-            rows.append(values[1:])
-            while period is not None and len(rows) >= block_size:
-                yield ForceBlock(times[0], period, names, np.array(rows[:block_size]) * scales)
-                rows, times = rows[block_size:], times[block_size:]
+            t = values[:, 0] * tscale
+            joined = t if last_t is None else np.concatenate([[last_t], t])
+            steps = np.diff(joined)   # steps[k]: from joined[k] to joined[k + 1], on line step_lines[k]
+            step_lines = linenos[len(linenos) - len(steps):]
+            if period is None and len(steps):
+                period = float(steps[0])
+            bad = steps <= 0
+            if period is not None:
+                bad |= np.abs(steps - period) > gap_tolerance * period
+            if np.any(bad):   # the first bad step of the chunk, as a row-by-row check finds it
+                i = int(np.argmax(bad))
+                if steps[i] <= 0:
+                    raise ForceLogError(f"{path}:{step_lines[i]}: time {joined[i + 1]:g} s does not increase "
+                                        f"(previous {joined[i]:g} s)")
+                raise ForceLogError(f"{path}:{step_lines[i]}: gap in time: step {steps[i]:g} s, the log's "
+                                    f"sample period is {period:g} s")
+            last_t = t[-1]
+            values[:, 0] = t
+            pending = np.concatenate([pending, values]) if len(pending) else values
+            if period is None:
+                continue
+            whole = len(pending) // block_size * block_size
+            for start in range(0, whole, block_size):
+                rows = pending[start:start + block_size]
+                yield ForceBlock(float(rows[0, 0]), period, names, rows[:, 1:] * scales)
+            pending = pending[whole:]
         if period is None:
             raise ForceLogError(f"{path}: need at least two samples to know the sample period")
-        if rows:
-            yield ForceBlock(times[0], period, names, np.array(rows) * scales)
+        if len(pending):
+            yield ForceBlock(float(pending[0, 0]), period, names, pending[:, 1:] * scales)
 
 
 def read_mcap_blocks(path: str | Path, topic: str = FORCE_TOPIC, channel_map: Mapping[str, str] | None = None,

@@ -129,3 +129,45 @@ def test_mcap_from_rosbags_rosbag2_writer(tmp_path):
     assert block.stamp_s == pytest.approx(7.25)
     assert (block.source_name, block.run_id, block.sequence) == ("/logger", "r-7", 3)
     np.testing.assert_allclose(block.data_n, [[1, 2, 3], [4, 5, 6]])
+
+
+@pytest.mark.parametrize("chunk_rows", [1, 7, 8192])
+@pytest.mark.parametrize("block_size", [1, 3, 10])
+def test_csv_chunks_give_the_rows_the_csv_module_reads(tmp_path, monkeypatch, chunk_rows, block_size):
+    """Parsed CSV_CHUNK_ROWS rows at a time (numpy's reader; a chunk with a blank or quoted row
+    row by row), the blocks hold exactly what the csv module and Python's float read, whatever
+    the chunk and block boundaries."""
+    import csv
+
+    import bogie_dynamics.force_log as force_log
+
+    monkeypatch.setattr(force_log, "CSV_CHUNK_ROWS", chunk_rows)
+    rng = np.random.default_rng(3)
+    lines = [f"{i * 1e-3:.6f},{rng.normal(0, 50):.17g},{rng.normal(0, 9e4):.3f}" for i in range(45)]
+    lines.insert(20, "")                             # a blank row: skipped
+    lines[31] = '"' + lines[31].replace(",", '","') + '"'   # quoted fields
+    p = tmp_path / "c.csv"
+    p.write_text("time [s],primary_front_left [kN],secondary_left [N]\n" + "\n".join(lines) + "\n")
+    rows = [[float(c) for c in row] for row in csv.reader(lines) if row]
+    expected = np.array(rows)[:, 1:] * [1e3, 1.0]
+    blocks = list(read_csv_blocks(p, block_size=block_size))
+    assert [b.n_samples for b in blocks[:-1]] == [block_size] * (len(blocks) - 1)
+    assert np.array_equal(np.vstack([b.data_n for b in blocks]), expected)
+    assert [b.stamp_s for b in blocks] == [rows[i][0] for i in range(0, len(rows), block_size)]
+    assert all(b.sample_period_s == rows[1][0] - rows[0][0] for b in blocks)
+
+
+@pytest.mark.parametrize("bad_line, value, message", [(9, "0.006", "does not increase"), (9, "0.0085", "gap in time"),
+                                                      (12, "x", "non-numeric"), (15, "inf", "NaN or infinite")])
+def test_csv_errors_name_the_line_across_chunks(tmp_path, monkeypatch, bad_line, value, message):
+    """A bad row is named by its line whether it starts a chunk, ends one or sits inside it."""
+    import bogie_dynamics.force_log as force_log
+
+    rows = [[f"{i * 1e-3:g}", "1", "2"] for i in range(20)]
+    rows[bad_line - 2][0 if message in ("does not increase", "gap in time") else 1] = value
+    p = tmp_path / "e.csv"
+    p.write_text(csv_text(rows))
+    for chunk_rows in (1, 3, 7, 8192):
+        monkeypatch.setattr(force_log, "CSV_CHUNK_ROWS", chunk_rows)
+        with pytest.raises(ForceLogError, match=rf"e\.csv:{bad_line}: .*{message}"):
+            list(read_csv_blocks(p, block_size=4))
