@@ -4,7 +4,9 @@ imported beside today's as ``bogie_dashboard_<commit>``), in one run.
 
 Workload: bench_graph's (1,000 hotspots, 10 kHz forces in blocks of 100: a 0.84 MB StressBlock
 and a ForceBlock of six channels 100 times a second of signal, and a FatigueState of 1,000
-hotspots). Each code's ``dashboard_node`` is built in this process (its web server on a free
+hotspots). Today's dashboard takes the stress node's StressEnvelope instead of the StressBlock
+(its min/max over windows of 50 samples: 2 windows per block of 100, 24 kB with the names), which
+is what its "stress" column times. Each code's ``dashboard_node`` is built in this process (its web server on a free
 port) and its callbacks are called directly, without DDS, on the CDR bytes of the messages:
 
 * before: rclpy's ``deserialize_message`` (what a typed subscription does), then the callback;
@@ -44,17 +46,17 @@ def load_before(commit: str):
 
 
 def messages(n_blocks: int):
-    """CDR bytes of ``n_blocks`` stress and force blocks and of as many fatigue states."""
+    """CDR bytes of ``n_blocks`` stress blocks, their envelopes, force blocks and fatigue states."""
     from bogie_common.hotspot_names import join_names
     from bogie_common.message_arrays import set_array
-    from bogie_msgs.msg import FatigueState, ForceBlock, StressBlock
+    from bogie_msgs.msg import FatigueState, ForceBlock, StressBlock, StressEnvelope
     from rclpy.serialization import serialize_message
 
     rng = np.random.default_rng(1)
     ids = np.arange(1001, 1001 + HOTSPOTS, dtype=np.uint32)
     points = join_names(f"z{i % 2 + 1}" for i in range(HOTSPOTS))
     labels = join_names(f"element {i}, {'upper' if i % 2 else 'lower'} fibre" for i in ids)
-    stress, forces, states = [], [], []
+    stress, envelopes, forces, states = [], [], [], []
     for k in range(n_blocks):
         stamp = divmod(k * SAMPLES * 100_000, 1_000_000_000)
         block = StressBlock(run_id="bench", sequence=k, n_samples=SAMPLES, sample_period_s=1e-4,
@@ -64,6 +66,15 @@ def messages(n_blocks: int):
         set_array(block, "element_ids", ids, "I")
         set_array(block, "data_pa", rng.normal(4e7, 1.5e7, SAMPLES * HOTSPOTS), "d")
         stress.append(serialize_message(block))
+        windows = np.asarray(block.data_pa).reshape(SAMPLES // 50, 50, HOTSPOTS)
+        envelope = StressEnvelope(run_id="bench", sequence=k, first_sample=k * SAMPLES, sample_period_s=1e-4,
+                                  window_samples=50, n_windows=SAMPLES // 50, points_joined=points,
+                                  labels_joined=labels, measure="signed_von_mises")
+        envelope.header.stamp.sec, envelope.header.stamp.nanosec = stamp
+        set_array(envelope, "element_ids", ids, "I")
+        set_array(envelope, "min_pa", windows.min(axis=1), "f")
+        set_array(envelope, "max_pa", windows.max(axis=1), "f")
+        envelopes.append(serialize_message(envelope))
         force = ForceBlock(run_id="bench", sequence=k, n_samples=SAMPLES, sample_period_s=1e-4,
                            channel_names=[f"channel_{c}" for c in range(CHANNELS)], speed_m_s=22.2,
                            distance_m=2.22 * k)
@@ -79,7 +90,7 @@ def messages(n_blocks: int):
                       "damage_rate_per_km", "damage_rate_per_hour", "remaining_life_km", "remaining_life_hours"):
             set_array(state, field, rng.random(HOTSPOTS) * 1e-3, "d")
         states.append(serialize_message(state))
-    return stress, forces, states
+    return stress, envelopes, forces, states
 
 
 class Code:
@@ -136,20 +147,22 @@ def main(argv=None) -> int:
 
     before_module = load_before(args.before)
     today_module = importlib.import_module("bogie_dashboard.dashboard_node")
-    stress, forces, states = messages(args.blocks)
+    stress, envelopes, forces, states = messages(args.blocks)
     context = Context()
     rclpy.init(context=context, domain_id=int(os.environ.get("BENCH_DOMAIN_ID", 171)))
     codes = [Code(f"before ({args.before})", before_module, context, raw=False),
              Code("today", today_module, context, raw=True)]
     try:
+        taken = {codes[0].label: stress, codes[1].label: envelopes}   # what each subscribes to
         for code in codes:      # first state and blocks: set-up (trace buffers, decoders), untimed
             code.deliver("fatigue", states[0])
-            code.deliver("stress", stress[0])
+            code.deliver("stress", taken[code.label][0])
             code.deliver("forces", forces[0])
             code.snapshot_text()
         rows = {}
         for code in codes:
-            block_s = cpu_per_call([lambda d=d, c=code: c.deliver("stress", d) for d in stress], args.rounds)
+            block_s = cpu_per_call([lambda d=d, c=code: c.deliver("stress", d) for d in taken[code.label]],
+                                   args.rounds)
             force_s = cpu_per_call([lambda d=d, c=code: c.deliver("forces", d) for d in forces], args.rounds)
             state_s = cpu_per_call([lambda d=d, c=code: c.deliver("fatigue", d) for d in states], args.rounds)
             same_s = cpu_per_call([code.snapshot_text] * 10, args.rounds)
@@ -166,7 +179,8 @@ def main(argv=None) -> int:
         rclpy.try_shutdown(context=context)
 
     print(f"bench_dashboard: {HOTSPOTS:,} hotspots, stress blocks of {SAMPLES} samples "
-          f"({len(stress[0]) / 1e6:.2f} MB), force blocks of {CHANNELS} channels, fatigue states of {HOTSPOTS:,} "
+          f"({len(stress[0]) / 1e6:.2f} MB; today their envelope, {len(envelopes[0]) / 1e3:.0f} kB), "
+          f"force blocks of {CHANNELS} channels, fatigue states of {HOTSPOTS:,} "
           f"hotspots ({len(states[0]) / 1e3:.0f} kB); load average {os.getloadavg()[0]:.2f}; CPU ms of this "
           f"thread, best of {args.rounds} rounds")
     print(f"{'code':<22} {'stress blk':>10} {'force blk':>10} {'state':>8} {'snapshot':>9} {'new state':>10} "

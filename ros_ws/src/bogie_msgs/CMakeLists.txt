@@ -9,6 +9,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/ForceBlock.msg"
   "msg/ContactForceBlock.msg"
   "msg/StressBlock.msg"
+  "msg/StressEnvelope.msg"
   "msg/FatigueState.msg"
   "srv/GetFatigueState.srv"
   "srv/ResetFatigue.srv"

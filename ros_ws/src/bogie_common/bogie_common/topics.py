@@ -9,6 +9,7 @@ leading and the trailing bogie apart without remapping a topic. ``/diagnostics``
 FORCES = "bogie/forces"                  # bogie_msgs/ForceBlock: suspension forces
 CONTACT_FORCES = "bogie/contact_forces"  # bogie_msgs/ContactForceBlock: wheel-rail contact forces
 STRESS = "bogie/stress"                  # bogie_msgs/StressBlock: hotspot stresses
+STRESS_ENVELOPE = "bogie/stress_envelope"  # bogie_msgs/StressEnvelope: their min/max envelope, for screens
 FATIGUE_STATE = "bogie/fatigue_state"    # bogie_msgs/FatigueState
 DIAGNOSTICS = "/diagnostics"             # diagnostic_msgs/DiagnosticArray, every node
 CLOCK = "/clock"                         # rosgraph_msgs/Clock: simulated time (dynamics_node)

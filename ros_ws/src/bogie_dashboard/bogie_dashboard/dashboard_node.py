@@ -1,7 +1,9 @@
 """ROS 2 node ``dashboard_node``: the live damage dashboard in a browser.
 
-Subscribes to ``bogie/fatigue_state`` (bogie_msgs/FatigueState), ``bogie/stress``
-(StressBlock), ``bogie/forces`` (ForceBlock) of each bogie shown and ``/diagnostics``
+Subscribes to ``bogie/fatigue_state`` (bogie_msgs/FatigueState), ``bogie/stress_envelope``
+(StressEnvelope: the stress node's min/max envelope of the stresses, decimated for screens;
+never the full-rate StressBlocks, 0.8-8 MB each), ``bogie/forces`` (ForceBlock) of each bogie
+shown and ``/diagnostics``
 (diagnostic_msgs/DiagnosticArray), keeps what the page shows in a bounded
 :class:`~bogie_dashboard.state.DashboardState` and serves the page with
 :class:`~bogie_dashboard.server.DashboardServer`. It publishes its own status
@@ -9,7 +11,7 @@ Subscribes to ``bogie/fatigue_state`` (bogie_msgs/FatigueState), ``bogie/stress`
 
 The fatigue state is subscribed with the state's own QoS (``bogie_common.qos.STATE_QOS``:
 RELIABLE, TRANSIENT_LOCAL, depth 1), so a dashboard that starts after the fatigue node shows
-the latest damage at once. The block subscriptions are best-effort and keep the latest block
+the latest damage at once. The block and envelope subscriptions are best-effort and keep the latest block
 only (``VIEWER_BLOCK_QOS``): a busy dashboard drops blocks, which the page counts (each
 topic's ``dropped``: gaps in the blocks' sequence numbers), and never holds a publisher
 back (a reliable writer does not wait for best-effort readers; a best-effort subscription
@@ -18,8 +20,8 @@ room for a burst from every node.
 
 Blocks and states are taken as their CDR bytes (``raw=True``: no rosidl message built, no
 Python object per value) and read with the project's one CDR reader
-(``bogie_recording.cdr.decoder_for``), whose arrays are numpy views of the bytes: of a
-stress block of 1,000 hotspots (0.8 MB) only the traced hotspots' columns are read.
+(``bogie_recording.cdr.decoder_for``), whose arrays are numpy views of the bytes: of an
+envelope of 1,000 hotspots only the traced hotspots' columns are read.
 
 Parameters (read-only, set at start): ``address`` (default 127.0.0.1), ``port`` (0 picks a
 free port), ``token`` or ``token_file`` (required for a non-loopback address),
@@ -44,7 +46,7 @@ from bogie_common.node_parameters import declare_parameters
 from bogie_common.parameters import ParameterSpec
 from bogie_common.qos import STATE_QOS
 from bogie_common.timers import steady_timer
-from bogie_msgs.msg import FatigueState, ForceBlock, StressBlock
+from bogie_msgs.msg import FatigueState, ForceBlock, StressEnvelope
 from bogie_recording.cdr import CdrError, decoder_for
 from bogie_recording.message_definitions import full_message_definition
 from diagnostic_msgs.msg import DiagnosticArray
@@ -56,7 +58,7 @@ from . import (DashboardConfigError, DashboardInputError, DashboardServer, Dashb
 from .state import bogie_topic
 from .trace_buffer import TraceInputError
 
-#: Stress and force blocks: the latest only, best-effort (see the module's docstring).
+#: Stress envelopes and force blocks: the latest only, best-effort (see the module's docstring).
 VIEWER_BLOCK_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
 _DIAGNOSTICS_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
 
@@ -125,8 +127,8 @@ def bogie_namespaces(node_namespace: str, bogies: str) -> tuple[str, ...]:
 
 
 def cdr_decoder(message_type):
-    """The CDR reader's decoder of a message type (``bogie_msgs.msg.StressBlock`` ->
-    ``bogie_msgs/msg/StressBlock``), from its installed definition."""
+    """The CDR reader's decoder of a message type (``bogie_msgs.msg.StressEnvelope`` ->
+    ``bogie_msgs/msg/StressEnvelope``), from its installed definition."""
     name = f"{message_type.__module__.split('.')[0]}/msg/{message_type.__name__}"
     return decoder_for(full_message_definition(name), name)
 
@@ -140,7 +142,7 @@ class HotspotNames:
         self._key, self.element_ids, self.points, self.labels = None, [], [], []
 
     def of(self, msg) -> tuple[list[int], list[str], list[str]]:
-        """(element ids, points, labels) of a StressBlock or FatigueState."""
+        """(element ids, points, labels) of a StressEnvelope or FatigueState."""
         ids = np.asarray(msg.element_ids)
         key = (msg.points_joined, msg.labels_joined, ids.dtype.str, ids.tobytes())
         if key != self._key:
@@ -177,12 +179,12 @@ class DashboardNode(Node):
             self.destroy_node()
             raise DashboardConfigError(str(error)) from error
         self._decode = {kind: cdr_decoder(message_type) for kind, message_type in
-                        (("fatigue", FatigueState), ("stress", StressBlock), ("forces", ForceBlock))}
+                        (("fatigue", FatigueState), ("stress", StressEnvelope), ("forces", ForceBlock))}
         self._names = {(bogie, kind): HotspotNames() for bogie in namespaces for kind in ("fatigue", "stress")}
         for bogie in namespaces:
             for kind, message_type, callback, qos in (
                     ("fatigue", FatigueState, self._on_fatigue, STATE_QOS),
-                    ("stress", StressBlock, self._on_stress, VIEWER_BLOCK_QOS),
+                    ("stress", StressEnvelope, self._on_stress, VIEWER_BLOCK_QOS),
                     ("forces", ForceBlock, self._on_forces, VIEWER_BLOCK_QOS)):
                 self.create_subscription(message_type, bogie_topic(bogie, kind),
                                          functools.partial(self._on_raw, bogie, kind, callback), qos, raw=True)
@@ -226,10 +228,11 @@ class DashboardNode(Node):
 
     def _on_stress(self, bogie: str, msg) -> None:
         element_ids, points, labels = self._names[bogie, "stress"].of(msg)
-        data = block_array(msg.data_pa, msg.n_samples, len(element_ids), "StressBlock.data_pa")
-        self._state.add_stress_block(
-            stamp_seconds(msg.header.stamp), msg.sample_period_s, element_ids, points, labels, msg.measure,
-            data, msg.speed_m_s, msg.distance_m, bogie=bogie, stream=(msg.run_id, msg.sequence))
+        low = block_array(msg.min_pa, msg.n_windows, len(element_ids), "StressEnvelope.min_pa")
+        high = block_array(msg.max_pa, msg.n_windows, len(element_ids), "StressEnvelope.max_pa")
+        self._state.add_stress_envelope(
+            stamp_seconds(msg.header.stamp), msg.window_samples * msg.sample_period_s, element_ids, points, labels,
+            msg.measure, low, high, bogie=bogie, stream=(msg.run_id, msg.sequence))
 
     def _on_forces(self, bogie: str, msg) -> None:
         data = block_array(msg.data_n, msg.n_samples, len(msg.channel_names), "ForceBlock.data_n")

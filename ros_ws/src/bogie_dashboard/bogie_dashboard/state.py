@@ -7,8 +7,10 @@ state, two :class:`~.trace_buffer.MinMaxTraceBuffer` traces (stress and suspensi
 of a fixed window per bogie, and at most ``max_diagnostics`` diagnostic statuses (the least
 recently updated one is dropped first).
 
-What a stress block costs does not grow with the number of hotspots: the page draws the
-critical hotspot's trace, so only ``trace_hotspots`` columns of each block are kept (the
+The stress trace comes decimated upstream: the stress node's min/max envelope
+(bogie_msgs/StressEnvelope, about 200 windows a second), never the full-rate stress blocks. What
+an envelope costs does not grow with the number of hotspots either: the page draws the
+critical hotspot's trace, so only ``trace_hotspots`` columns of each message are kept (the
 critical hotspot and the next most damaged of the latest fatigue state, so that a hotspot
 that becomes critical has its trace already; before the first state, the block's first
 columns). Nor does what a snapshot costs grow with the number of its readers or of the
@@ -50,7 +52,7 @@ from .trace_buffer import MinMaxTraceBuffer, TraceWindow
 LEVEL_NAMES = {0: "OK", 1: "WARN", 2: "ERROR", 3: "STALE"}
 
 #: What each bogie's topics carry, by kind: the relative names of bogie_common.topics.
-BOGIE_TOPICS = {"fatigue": topics.FATIGUE_STATE, "stress": topics.STRESS, "forces": topics.FORCES}
+BOGIE_TOPICS = {"fatigue": topics.FATIGUE_STATE, "stress": topics.STRESS_ENVELOPE, "forces": topics.FORCES}
 
 _MAX_VALUES_PER_STATUS = 16
 _ROWS_PER_CALL = 100      # hotspots per json.dumps call (see DashboardState._fatigue_text)
@@ -139,7 +141,7 @@ def _json_values(values) -> list:
 
 
 def hotspot_key(element_id: int, point: str) -> str:
-    """The identity of a hotspot shared by StressBlock columns and FatigueState entries."""
+    """The identity of a hotspot shared by StressEnvelope columns and FatigueState entries."""
     return f"{int(element_id)}/{point}"
 
 
@@ -177,14 +179,14 @@ def bogie_topic(bogie: str, kind: str) -> str:
 
 
 class _StressColumns:
-    """The hotspots of a stress block's columns: their keys, labels and column numbers. Made
-    again only when a block names other columns (the node passes the same lists while the
+    """The hotspots of a stress envelope's columns: their keys, labels and column numbers. Made
+    again only when a message names other columns (the node passes the same lists while the
     names are unchanged, so that is an identity test per block)."""
 
     def __init__(self, element_ids: Sequence[int], points: Sequence[str], labels: Sequence[str]):
         if not len(element_ids) == len(points) == len(labels):
             raise DashboardInputError(
-                f"StressBlock: element_ids ({len(element_ids)}), points ({len(points)}) and "
+                f"StressEnvelope: element_ids ({len(element_ids)}), points ({len(points)}) and "
                 f"labels ({len(labels)}) must have one entry per hotspot")
         self.names = (element_ids, points, labels)
         self.keys = tuple(hotspot_key(e, p) for e, p in zip(element_ids, points))
@@ -302,31 +304,32 @@ class DashboardState:
         chosen = [int(f.critical_index)] + [int(i) for i in top if i != f.critical_index][:k - 1]
         return tuple(hotspot_key(f.element_ids[i], f.points[i]) for i in chosen)
 
-    def add_stress_block(self, stamp_s: float, sample_period_s: float, element_ids: Sequence[int],
-                         points: Sequence[str], labels: Sequence[str], measure: str,
-                         data_pa: np.ndarray, speed_m_s: float, distance_m: float,
-                         bogie: str | None = None, stream: tuple[str, int] | None = None) -> None:
-        """Add a StressBlock: ``data_pa`` shaped (n_samples, n_hotspots) [Pa], of which only the
-        traced hotspots' columns are read. ``stream``: the block's (run_id, sequence)."""
+    def add_stress_envelope(self, stamp_s: float, window_period_s: float, element_ids: Sequence[int],
+                            points: Sequence[str], labels: Sequence[str], measure: str,
+                            minimum_pa: np.ndarray, maximum_pa: np.ndarray, bogie: str | None = None,
+                            stream: tuple[str, int] | None = None) -> None:
+        """Add a StressEnvelope: ``minimum_pa`` and ``maximum_pa`` shaped (n_windows, n_hotspots)
+        [Pa], window i starting at ``stamp_s + i * window_period_s``, of which only the traced
+        hotspots' columns are read. ``stream``: the message's (run_id, sequence)."""
         view = self._view(bogie)
         columns = view.stress_columns
         if columns is None or not columns.same(element_ids, points, labels):
             columns = _StressColumns(element_ids, points, labels)
-        data = np.asarray(data_pa)
-        if data.ndim != 2 or data.shape[1] != len(columns.keys):
-            raise DashboardInputError(f"StressBlock: data of shape {data.shape} for {len(columns.keys)} hotspots")
+        low, high = np.asarray(minimum_pa), np.asarray(maximum_pa)
+        if low.ndim != 2 or low.shape[1] != len(columns.keys) or high.shape != low.shape:
+            raise DashboardInputError(f"StressEnvelope: min of shape {low.shape}, max of shape {high.shape} "
+                                      f"for {len(columns.keys)} hotspots")
         with self._lock:
             traced = view.traced
             if traced is None:
                 picked = list(range(min(self._trace_hotspots, len(columns.keys))))
             else:
                 picked = sorted(columns.column[key] for key in traced if key in columns.column)
-            view.stress.add_block(stamp_s, sample_period_s, tuple(columns.keys[c] for c in picked),
-                                  data[:, picked])
+            view.stress.add_envelope(stamp_s, window_period_s, tuple(columns.keys[c] for c in picked),
+                                     low[:, picked], high[:, picked])
             view.stress_columns = columns
             view.stress_labels = columns.labels
             view.stress_measure = measure
-            self._set_motion(view, "stress", stamp_s, speed_m_s, distance_m)
             self._count(view.topic["stress"], stream)
 
     def add_force_block(self, stamp_s: float, sample_period_s: float, channel_names: Sequence[str],
@@ -337,17 +340,10 @@ class DashboardState:
         view = self._view(bogie)
         with self._lock:
             view.forces.add_block(stamp_s, sample_period_s, tuple(channel_names), data_n)
-            self._set_motion(view, "forces", stamp_s, speed_m_s, distance_m)
+            # Speed and distance come from the forces (the start of the graph).
+            view.motion = {"topic": view.topic["forces"], "stamp_s": stamp_s, "speed_m_s": json_number(speed_m_s),
+                           "distance_m": json_number(distance_m)}
             self._count(view.topic["forces"], stream)
-
-    def _set_motion(self, view: _BogieView, kind: str, stamp_s: float, speed_m_s: float,
-                    distance_m: float) -> None:
-        # Speed and distance come from the forces (the start of the graph); from the stress
-        # blocks (which copy them) only while no force block has been seen.
-        if kind == "stress" and self._received[view.topic["forces"]].seen is not None:
-            return
-        view.motion = {"topic": view.topic[kind], "stamp_s": stamp_s, "speed_m_s": json_number(speed_m_s),
-                       "distance_m": json_number(distance_m)}
 
     def update_diagnostics(self, statuses: Sequence[DiagnosticEntry]) -> None:
         """Keep the newest status of each name; past ``max_diagnostics`` names drop the one

@@ -96,12 +96,26 @@ class MinMaxTraceBuffer:
         started again). A bad block raises :class:`TraceInputError` and leaves the trace as
         it was.
         """
+        self._add(first_sample_s, sample_period_s, channels, data, data, 0.0)
+
+    def add_envelope(self, first_sample_s: float, sample_period_s: float, channels: tuple[str, ...],
+                     minimum: np.ndarray, maximum: np.ndarray) -> None:
+        """Add an envelope decimated upstream (bogie_msgs/StressEnvelope): row i the min and max
+        of a window that starts at ``first + i*period``, which counts in the bucket of its start
+        (a window shorter than a bucket, as the dashboard's are, moves a peak by less than one
+        window); the trace's latest time is the end of the last window. Otherwise as
+        :meth:`add_block`, which is this with min = max = the samples."""
+        self._add(first_sample_s, sample_period_s, channels, minimum, maximum, sample_period_s)
+
+    def _add(self, first_sample_s: float, sample_period_s: float, channels, minimum, maximum,
+             last_row_span_s: float) -> None:
+        """Rows i at ``first + i*period``; the latest time: the last row's + ``last_row_span_s``."""
         channels = tuple(channels)
-        data = np.asarray(data, dtype=float)
-        if data.ndim != 2 or data.shape[1] != len(channels):
+        data, upper = np.asarray(minimum, dtype=float), np.asarray(maximum, dtype=float)
+        if data.ndim != 2 or data.shape[1] != len(channels) or upper.shape != data.shape:
             raise TraceInputError(
                 f"data: expected shape (n_samples, {len(channels)}) for channels {list(channels)}, "
-                f"got {data.shape}")
+                f"got {data.shape}" + ("" if upper.shape == data.shape else f" (maximum {upper.shape})"))
         if not (math.isfinite(sample_period_s) and sample_period_s > 0):
             raise TraceInputError(f"sample_period_s: must be finite and > 0, got {sample_period_s!r}")
         if not math.isfinite(first_sample_s):
@@ -120,7 +134,7 @@ class MinMaxTraceBuffer:
         starts = np.flatnonzero(np.r_[True, bucket[1:] != bucket[:-1]])
         numbers = bucket[starts]
         block_min = np.fmin.reduceat(data, starts, axis=0)
-        block_max = np.fmax.reduceat(data, starts, axis=0)
+        block_max = np.fmax.reduceat(upper, starts, axis=0)
         newest = int(numbers[-1]) if self._newest_bucket is None else max(self._newest_bucket, int(numbers[-1]))
         keep = numbers > newest - self.n_buckets
         numbers, block_min, block_max = numbers[keep], block_min[keep], block_max[keep]
@@ -130,7 +144,7 @@ class MinMaxTraceBuffer:
         self._max[slots] = np.where(same, np.fmax(self._max[slots], block_max), block_max)
         self._ids[slots] = numbers
         self._newest_bucket = newest
-        last_s = float(times[-1])
+        last_s = float(times[-1]) + last_row_span_s
         self._latest_s = last_s if self._latest_s is None else max(self._latest_s, last_s)
 
     def window(self) -> TraceWindow:

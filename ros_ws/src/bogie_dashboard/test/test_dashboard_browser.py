@@ -1,7 +1,7 @@
 """The dashboard in a real browser: Debian's headless chromium, driven over W3C WebDriver.
 
 The real graph (fixture ``graph_nodes``: dynamics -> stress -> fatigue and the recorder,
-live on a random track) publishes FatigueState / StressBlock / ForceBlock / diagnostics, the
+live on a random track) publishes FatigueState / StressEnvelope / ForceBlock / diagnostics, the
 dashboard node serves the page, and an independent observer node records what was on
 ``/bogie/fatigue_state``. The test asserts that the damage the page shows for the critical
 hotspot is the value of the fatigue-state message it claims to show (matched by its time

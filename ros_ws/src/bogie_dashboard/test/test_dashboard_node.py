@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 
 rclpy = pytest.importorskip("rclpy")
-from bogie_msgs.msg import FatigueState, StressBlock  # noqa: E402
+from bogie_msgs.msg import FatigueState, StressEnvelope  # noqa: E402
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue  # noqa: E402
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
@@ -112,13 +112,14 @@ def test_topics_reach_the_page_state_unchanged(ros_context, spun):
     node = spun(DashboardNode(context=ros_context, parameter_overrides=[Parameter("port", value=0)]))
     publisher = spun(rclpy.create_node("publisher", context=ros_context))
     fatigue_pub = publisher.create_publisher(FatigueState, "/bogie/fatigue_state", STATE_QOS)  # as fatigue_node
-    stress_pub = publisher.create_publisher(StressBlock, "/bogie/stress", 10)
+    stress_pub = publisher.create_publisher(StressEnvelope, "/bogie/stress_envelope", 10)
     diagnostics_pub = publisher.create_publisher(DiagnosticArray, "/diagnostics", 10)
     recorder = DiagnosticStatus(level=DiagnosticStatus.WARN, name="recorder_node: recording",
                                 message="1 topic(s) not recorded",
                                 values=[KeyValue(key="file_path", value="bags/run/run_0.mcap")])
-    bad_block = StressBlock(element_ids=[501], points_joined="z1", labels_joined="w", n_samples=3,
-                            sample_period_s=0.01, data_pa=[1.0, 2.0])  # 2 values for 3 samples
+    bad_block = StressEnvelope(element_ids=[501], points_joined="z1", labels_joined="w", n_windows=3,
+                               window_samples=5, sample_period_s=0.01, min_pa=[1.0, 2.0],
+                               max_pa=[1.0, 2.0, 3.0])  # 2 values for 3 windows
 
     def published_and_shown():
         fatigue_pub.publish(fatigue_message())
@@ -205,35 +206,40 @@ def test_a_dashboard_that_joins_late_shows_the_latched_state(ros_context, spun):
     assert state_pub.get_subscription_count() >= 1
 
 
-def stress_block(n_samples: int, n_hotspots: int, sequence: int, run_id: str = "run-1") -> StressBlock:
+def stress_envelope(n_windows: int, n_hotspots: int, sequence: int, run_id: str = "run-1") -> StressEnvelope:
+    """An envelope as stress_node publishes it: windows of 50 samples of 10 kHz stress."""
     from bogie_common.message_arrays import set_array
 
-    msg = StressBlock(run_id=run_id, sequence=sequence, n_samples=n_samples, sample_period_s=1e-4,
-                      points_joined="\n".join(f"p{i}" for i in range(n_hotspots)),
-                      labels_joined="\n".join(f"weld {i}" for i in range(n_hotspots)), measure="signed_von_mises",
-                      speed_m_s=22.0, distance_m=10.0 + sequence)
+    msg = StressEnvelope(run_id=run_id, sequence=sequence, source_name="/dynamics_node", source_run_id="forces-1",
+                         source_sequence=sequence, first_sample=sequence * n_windows * 50, sample_period_s=1e-4,
+                         window_samples=50, n_windows=n_windows,
+                         points_joined="\n".join(f"p{i}" for i in range(n_hotspots)),
+                         labels_joined="\n".join(f"weld {i}" for i in range(n_hotspots)), measure="signed_von_mises")
     set_array(msg, "element_ids", range(7, 7 + n_hotspots), "I")
-    values = np.random.default_rng(sequence).normal(5e7, 2e7, n_samples * n_hotspots)
-    set_array(msg, "data_pa", values, "d")
-    msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(sequence * n_samples * 100_000, 1_000_000_000)
+    low = np.random.default_rng(sequence).normal(5e7, 2e7, n_windows * n_hotspots)
+    set_array(msg, "min_pa", low, "f")
+    set_array(msg, "max_pa", low + 3e7, "f")
+    msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(sequence * n_windows * 5_000_000, 1_000_000_000)
     return msg
 
 
 def test_the_decoded_bytes_equal_the_deserialised_message():
-    """The node reads blocks and states from their CDR bytes with bogie_recording's reader:
+    """The node reads envelopes and states from their CDR bytes with bogie_recording's reader:
     every field it uses equals rclpy's deserialisation of the same bytes."""
     from bogie_dashboard.dashboard_node import block_array, cdr_decoder, fatigue_summary
     from bogie_common.hotspot_names import hotspot_names
     from rclpy.serialization import deserialize_message, serialize_message
 
-    block = stress_block(100, 50, 3)
+    block = stress_envelope(20, 50, 3)
     wire = serialize_message(block)
-    ours, theirs = cdr_decoder(StressBlock)(wire), deserialize_message(wire, StressBlock)
-    assert block_array(ours.data_pa, ours.n_samples, 50, "x").tolist() == \
-        np.asarray(theirs.data_pa).reshape(100, 50).tolist()
+    ours, theirs = cdr_decoder(StressEnvelope)(wire), deserialize_message(wire, StressEnvelope)
+    for field in ("min_pa", "max_pa"):
+        assert block_array(getattr(ours, field), ours.n_windows, 50, "x").tolist() == \
+            np.asarray(getattr(theirs, field), dtype=float).reshape(20, 50).tolist()
     assert ours.element_ids.tolist() == list(theirs.element_ids)
     assert hotspot_names(ours) == hotspot_names(theirs)
-    for field in ("run_id", "sequence", "sample_period_s", "n_samples", "measure", "speed_m_s", "distance_m"):
+    for field in ("run_id", "sequence", "source_name", "source_run_id", "source_sequence", "first_sample",
+                  "sample_period_s", "window_samples", "n_windows", "measure"):
         assert getattr(ours, field) == getattr(theirs, field), field
     assert (ours.header.stamp.sec, ours.header.stamp.nanosec) == (theirs.header.stamp.sec, theirs.header.stamp.nanosec)
     state = fatigue_message()
@@ -246,24 +252,24 @@ def test_the_decoded_bytes_equal_the_deserialised_message():
 
 
 def test_it_keeps_answering_while_blocks_arrive_faster_than_it_handles_them(ros_context, spun, monkeypatch):
-    """Stress blocks of 1,000 hotspots at several hundred a second into a dashboard that takes
-    20 ms over each: it keeps the latest block only, in order, drops the rest without holding
+    """Stress envelopes of 1,000 hotspots at several hundred a second into a dashboard that takes
+    20 ms over each: it keeps the latest message only, in order, drops the rest without holding
     the publisher back, counts exactly the ones it never saw, and /state.json answers throughout."""
     from bogie_common.qos import BLOCK_QOS
     from bogie_dashboard.state import DashboardState
 
-    handled, slow = [], DashboardState.add_stress_block
+    handled, slow = [], DashboardState.add_stress_envelope
 
     def add_slowly(self, *args, stream=None, **kwargs):
         time.sleep(0.02)
         handled.append(stream[1])
         return slow(self, *args, stream=stream, **kwargs)
 
-    monkeypatch.setattr(DashboardState, "add_stress_block", add_slowly)
+    monkeypatch.setattr(DashboardState, "add_stress_envelope", add_slowly)
     node = spun(DashboardNode(context=ros_context, parameter_overrides=[Parameter("port", value=0)]))
     publisher = rclpy.create_node("stress_node", context=ros_context)
-    stress_pub = publisher.create_publisher(StressBlock, "/bogie/stress", BLOCK_QOS)   # as stress_node
-    blocks = [stress_block(100, 1000, k) for k in range(8)]
+    stress_pub = publisher.create_publisher(StressEnvelope, "/bogie/stress_envelope", BLOCK_QOS)   # as stress_node
+    blocks = [stress_envelope(20, 1000, k) for k in range(8)]
     wait_for(lambda: stress_pub.get_subscription_count() >= 1 or None, what="the dashboard's subscription")
     answers, stop = [], threading.Event()
 
@@ -293,7 +299,7 @@ def test_it_keeps_answering_while_blocks_arrive_faster_than_it_handles_them(ros_
         stop.set()
         asker.join(timeout=20)
         publisher.destroy_node()
-    seen = get_json(node.url + "state.json")["topics"]["/bogie/stress"]
+    seen = get_json(node.url + "state.json")["topics"]["/bogie/stress_envelope"]
     assert handled == sorted(handled) and len(handled) == seen["count"] < n
     assert seen["dropped"] == handled[-1] - handled[0] + 1 - len(handled) > 0
     assert sum(started <= t <= ended for t in answers) >= 5

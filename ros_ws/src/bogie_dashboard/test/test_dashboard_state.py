@@ -154,7 +154,7 @@ def test_two_bogies_are_kept_apart_each_with_its_stream_identity():
     assert leading["forces"] is None and trailing["forces"]["channels"] == ["f1"]
     assert trailing["motion"]["topic"] == "/trailing/bogie/forces"
     assert trailing["topics"] == {"/trailing/bogie/fatigue_state": snap["topics"]["/trailing/bogie/fatigue_state"],
-                                  "/trailing/bogie/stress": snap["topics"]["/trailing/bogie/stress"],
+                                  "/trailing/bogie/stress_envelope": snap["topics"]["/trailing/bogie/stress_envelope"],
                                   "/trailing/bogie/forces": snap["topics"]["/trailing/bogie/forces"]}
     assert snap["topics"]["/leading/bogie/forces"]["count"] == 0
     assert snap["topics"]["/trailing/bogie/forces"]["count"] == 1
@@ -177,9 +177,11 @@ def test_a_bad_fatigue_state_is_refused_and_the_last_good_one_kept(changes, fiel
 def test_stress_trace_is_the_critical_hotspots_column_found_by_identity():
     state = DashboardState(window_s=1.0, n_buckets=10)
     # Columns in another order than the fatigue arrays: the critical one (22/z1) is column 0.
-    data = np.column_stack([np.linspace(-5e7, 5e7, 100), np.full(100, 1e6), np.full(100, 2e6)])
-    state.add_stress_block(0.0, 0.01, [22, 33, 11], ["z1", "corner:9", "centroid"],
-                           ["weld B", "weld C", "weld A"], "signed_von_mises", data, 30.0, 500.0)
+    data = np.column_stack([np.sin(np.arange(100.0)) * 5e7, np.full(100, 1e6), np.full(100, 2e6)])
+    windows = data.reshape(20, 5, 3)   # the stress node's envelope: windows of 5 samples (0.05 s)
+    state.add_stress_envelope(0.0, 0.05, [22, 33, 11], ["z1", "corner:9", "centroid"],
+                              ["weld B", "weld C", "weld A"], "signed_von_mises", windows.min(axis=1),
+                              windows.max(axis=1))
     assert state.snapshot()["stress"] is None  # no fatigue state yet: no critical hotspot known
     state.update_fatigue(summary())
     stress = state.snapshot()["stress"]
@@ -188,15 +190,15 @@ def test_stress_trace_is_the_critical_hotspots_column_found_by_identity():
     buckets = data[:, 0].reshape(10, 10)
     assert stress["min_pa"] == pytest.approx(buckets.min(axis=1), rel=1e-4)
     assert stress["max_pa"] == pytest.approx(buckets.max(axis=1), rel=1e-4)
-    assert stress["t_s"] == pytest.approx(np.arange(10) * 0.1 - 0.99)
+    assert stress["t_s"] == pytest.approx(np.arange(10) * 0.1 - 1.0)   # before the last window's end
 
 
 def test_states_without_hotspots_and_with_another_set_replace_the_shown_one():
     """docs/conventions.md: a reset publishes a state without hotspots; the next block may
     bring another (here smaller) set. Each replaces what is shown; the trace follows by identity."""
     state = DashboardState(window_s=1.0, n_buckets=10)
-    state.add_stress_block(0.0, 0.01, [22, 33, 11], ["z1", "corner:9", "centroid"], ["B", "C", "A"],
-                           "signed_von_mises", np.ones((100, 3)), 30.0, 500.0)
+    state.add_stress_envelope(0.0, 0.01, [22, 33, 11], ["z1", "corner:9", "centroid"], ["B", "C", "A"],
+                              "signed_von_mises", np.ones((100, 3)), np.ones((100, 3)))
     state.update_fatigue(summary())
     assert state.snapshot()["stress"]["key"] == "22/z1"
     empty = dict(element_ids=[], points=[], labels=[], damage_closed=[], damage_with_residue=[],
@@ -221,13 +223,12 @@ def test_forces_and_motion_from_the_force_blocks():
     state = DashboardState(window_s=2.0, n_buckets=20)
     channels = ["primary_front_left", "secondary_left"]
     forces = np.column_stack([60e3 + 5e3 * np.sin(np.arange(200) / 7), np.full(200, 100e3)])
-    state.add_stress_block(0.0, 0.01, [1], ["z1"], ["w"], "von_mises", np.ones((5, 1)), 11.0, 10.0)
-    assert state.snapshot()["motion"] == {"topic": "/bogie/stress", "stamp_s": 0.0, "speed_m_s": 11.0,
-                                          "distance_m": 10.0}
+    state.add_stress_envelope(0.0, 0.01, [1], ["z1"], ["w"], "von_mises", np.ones((5, 1)), np.ones((5, 1)))
+    assert state.snapshot()["motion"] is None     # the envelope carries no motion
     state.add_force_block(4.0, 0.01, channels, forces, 33.0, 2000.0)
-    state.add_stress_block(4.0, 0.01, [1], ["z1"], ["w"], "von_mises", np.ones((5, 1)), 34.0, 2001.0)
+    state.add_stress_envelope(4.0, 0.01, [1], ["z1"], ["w"], "von_mises", np.ones((5, 1)), np.ones((5, 1)))
     snap = state.snapshot()
-    assert snap["motion"]["speed_m_s"] == 33.0 and snap["motion"]["distance_m"] == 2000.0
+    assert snap["motion"] == {"topic": "/bogie/forces", "stamp_s": 4.0, "speed_m_s": 33.0, "distance_m": 2000.0}
     assert snap["forces"]["channels"] == channels
     buckets = forces.reshape(20, 10, 2)
     assert snap["forces"]["max_n"][0] == pytest.approx(buckets[:, :, 0].max(axis=1), rel=1e-4)
@@ -260,9 +261,9 @@ def test_snapshot_size_does_not_grow_with_the_run():
         t0 = k * 0.5
         state.add_force_block(t0, 0.005, ["a", "b"], np.random.default_rng(k).normal(6e4, 5e3, (100, 2)),
                               30.0, 30.0 * t0)
-        state.add_stress_block(t0, 0.005, [11, 22, 33], ["centroid", "z1", "corner:9"], ["a", "b", "c"],
-                               "von_mises", np.random.default_rng(k).normal(5e7, 1e7, (100, 3)),
-                               30.0, 30.0 * t0)
+        stress = np.random.default_rng(k).normal(5e7, 1e7, (100, 3))
+        state.add_stress_envelope(t0, 0.005, [11, 22, 33], ["centroid", "z1", "corner:9"], ["a", "b", "c"],
+                                  "von_mises", stress - 1e6, stress)
         state.update_fatigue(summary(stamp_s=t0))
         if k >= 20:
             sizes.append(len(json.dumps(state.snapshot(), allow_nan=False)))
@@ -292,23 +293,23 @@ def test_only_the_traced_hotspots_columns_are_kept_and_a_new_critical_has_its_tr
                 remaining_life_km=[1.0] * 5, remaining_life_hours=[1.0] * 5)
     state.update_fatigue(summary(**five, damage_with_residue=[0.1, 0.5, 0.0, 0.3, 0.2], critical_index=1))
     data = np.arange(50 * 5, dtype=float).reshape(50, 5)   # column j holds 5 i + j
-    state.add_stress_block(0.0, 0.01, ids, points, five["labels"], "von_mises", data, 10.0, 0.0)
+    state.add_stress_envelope(0.0, 0.01, ids, points, five["labels"], "von_mises", data, data)
     view = state._bogies[""]
     assert view.stress.channels == ("2/z1", "4/z1")
     state.update_fatigue(summary(**five, damage_with_residue=[0.1, 0.5, 0.0, 0.7, 0.2], critical_index=3))
     stress = state.snapshot()["stress"]
     assert stress["key"] == "4/z1" and stress["label"] == "w4"
     assert stress["max_pa"] == data[:, 3].reshape(5, 10).max(axis=1).tolist()
-    state.add_stress_block(0.5, 0.01, ids, points, five["labels"], "von_mises", data, 10.0, 0.0)
+    state.add_stress_envelope(0.5, 0.01, ids, points, five["labels"], "von_mises", data, data)
     assert set(view.stress.channels) == {"2/z1", "4/z1"}
 
 
 def test_dropped_blocks_are_the_gaps_in_a_runs_sequence_numbers():
     state = DashboardState(window_s=1.0, n_buckets=10)
     for k, (run, sequence) in enumerate([("a", 0), ("a", 1), ("a", 4), ("a", 5), ("b", 0), ("b", 2)]):
-        state.add_stress_block(k * 0.02, 0.01, [1], ["z1"], ["w"], "von_mises", np.ones((2, 1)), 1.0, 0.0,
-                               stream=(run, sequence))
-    seen = state.snapshot()["topics"]["/bogie/stress"]
+        state.add_stress_envelope(k * 0.02, 0.01, [1], ["z1"], ["w"], "von_mises", np.ones((2, 1)), np.ones((2, 1)),
+                                  stream=(run, sequence))
+    seen = state.snapshot()["topics"]["/bogie/stress_envelope"]
     assert seen["count"] == 6 and seen["dropped"] == 2 + 1   # 2 and 3 of run a, 1 of run b
     assert state.snapshot()["topics"]["/bogie/forces"]["dropped"] == 0
 

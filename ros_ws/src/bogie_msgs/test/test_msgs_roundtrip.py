@@ -19,7 +19,7 @@ from rclpy.serialization import deserialize_message, serialize_message  # noqa: 
 
 from bogie_common.testing import spin_until  # noqa: E402
 from bogie_common.hotspot_names import hotspot_names, join_names  # noqa: E402
-from bogie_msgs.msg import ContactForceBlock, FatigueState, ForceBlock, StressBlock  # noqa: E402
+from bogie_msgs.msg import ContactForceBlock, FatigueState, ForceBlock, StressBlock, StressEnvelope  # noqa: E402
 from bogie_msgs.srv import GetFatigueState, ResetFatigue  # noqa: E402
 
 RNG = np.random.default_rng(20261214)
@@ -58,6 +58,20 @@ def stress_block(n_samples: int = 7, n_hotspots: int = 5) -> StressBlock:
     return msg
 
 
+def stress_envelope(n_windows: int = 3, n_hotspots: int = 5) -> StressEnvelope:
+    msg = StressEnvelope(run_id="a-stress-run", sequence=2**63 + 1, source_name="/dynamics_node",
+                         source_run_id="a-force-run", source_sequence=9, first_sample=2**40, sample_period_s=1e-4,
+                         window_samples=50, n_windows=n_windows, measure="signed_von_mises")
+    msg.header.stamp.sec = 43
+    msg.header.frame_id = "leading_bogie"
+    msg.element_ids = [101, 2_000_000_000, 7, 8, 9][:n_hotspots]
+    msg.points_joined = "\n".join(["centroid", "z1", "z2", "corner:12", "centroid"][:n_hotspots])
+    msg.labels_joined = "\n".join(f"hotspot {i}" for i in range(n_hotspots))
+    low = RNG.normal(0.0, 80e6, n_windows * n_hotspots).astype(np.float32)
+    msg.min_pa, msg.max_pa = low.tolist(), (low + np.float32(1e6)).tolist()
+    return msg
+
+
 def fatigue_state(n_hotspots: int = 4) -> FatigueState:
     msg = FatigueState()
     msg.header.stamp.sec = 99
@@ -87,6 +101,7 @@ MESSAGES = {
     "ForceBlock 10000x20": lambda: force_block(10_000, 20),
     "ContactForceBlock": lambda: force_block(1000, 4, ContactForceBlock),
     "StressBlock": stress_block,
+    "StressEnvelope": stress_envelope,
     "FatigueState": fatigue_state,
 }
 

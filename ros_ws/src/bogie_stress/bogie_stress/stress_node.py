@@ -5,7 +5,8 @@ unit-stress table file, npz), ``hotspots`` ("<eid>" or "<eid>:<point>"; default 
 point of the table), ``measure`` (see bogie_stress.superposition), ``threads`` (0 = every
 core of the machine: threads the superposition shares the hotspots out over, the stresses
 are bit-identical for any count), ``max_abs_force_n`` (plausibility bound),
-``max_sequence_jump`` (see bogie_common.stream_integrity).
+``max_sequence_jump`` (see bogie_common.stream_integrity), ``envelope_rate_hz`` (windows
+per second of the stress envelope; 0: none published).
 
 Subscribes bogie_msgs/ForceBlock on /bogie/forces, publishes bogie_msgs/StressBlock on
 /bogie/stress: one stress block per accepted force block (``force_stage.ForceStage``:
@@ -13,7 +14,12 @@ content first, then the block's stream identity), header / speed / distance / sa
 period copied, the force block's identity (``source_name``, ``source_run_id``,
 ``source_sequence``) carried, its own ``run_id`` (a UUID of this start) and ``sequence``
 (from 0); the hotspots' points and labels go as one newline-joined string each
-(``points_joined``, ``labels_joined``). A refused block (wrong channels, shape or period,
+(``points_joined``, ``labels_joined``). Beside them, on /bogie/stress_envelope, the
+bogie_msgs/StressEnvelope of the same stresses for screens (the dashboard): per hotspot the
+min and max over windows of about 1 / ``envelope_rate_hz`` s (``stress_envelope.BlockEnvelope``:
+the windows of the stream, whatever its blocks), one message per stress block that completes
+a window, 1/50 of the bytes at the default 200 windows per second of 10 kHz stress. A refused
+block (wrong channels, shape or period,
 NaN/Inf, an implausible force, a repeat, an implausible sequence jump) and a gap are
 reported on /diagnostics (ERROR / WARN) and the node keeps running. The superposition
 kernel is compiled (or loaded from numba's cache) at start, before spinning
@@ -35,11 +41,12 @@ from bogie_common.node_parameters import declare_parameters
 from bogie_common.parameters import ParameterSpec
 from bogie_common.qos import BLOCK_QOS
 from bogie_common.stream_integrity import MAX_JUMP_BLOCKS, LegacyRuns, SequenceTracker
-from bogie_msgs.msg import ForceBlock, StressBlock
+from bogie_msgs.msg import ForceBlock, StressBlock, StressEnvelope
 from rclpy.node import Node
 
 from .force_blocks import MAX_ABS_FORCE_N
 from .force_stage import ForceBlockRejected, ForceStage
+from .stress_envelope import BlockEnvelope
 from .superposition import MEASURES
 from .unit_stress_table import UnitStressTable
 
@@ -62,6 +69,9 @@ class StressNode(Node):
         ParameterSpec("max_sequence_jump", MAX_JUMP_BLOCKS, "a block more than this many sequence "
                                                             "numbers ahead is refused as implausible "
                                                             "(docs/conventions.md)", 1, 2 ** 62),
+        ParameterSpec("envelope_rate_hz", 200.0, "windows per second of the stress envelope for screens "
+                                                 "(/bogie/stress_envelope: min and max per hotspot and "
+                                                 "window); 0: not published", 0.0, 1e9),
     )
 
     def __init__(self, **node_kwargs) -> None:
@@ -88,6 +98,10 @@ class StressNode(Node):
         # machine); from numba's cache: milliseconds.
         warm_s = self.stage.warm_up()
         self._stress_pub = self.create_publisher(StressBlock, topics.STRESS, BLOCK_QOS)
+        self._envelope = BlockEnvelope(p["envelope_rate_hz"]) if p["envelope_rate_hz"] > 0 else None
+        self._envelope_pub = None if self._envelope is None else self.create_publisher(
+            StressEnvelope, topics.STRESS_ENVELOPE, BLOCK_QOS)
+        self._envelope_sequence = 0
         self._report = Diagnostics(self)
         self.create_subscription(ForceBlock, topics.FORCES, self._on_forces, BLOCK_QOS)
         self.get_logger().info(f"{self.table.n_points} hotspots from {p['table_path']}, "
@@ -130,6 +144,32 @@ class StressNode(Node):
         out.distance_m = block.distance_m
         self._stress_pub.publish(out)
         self._sequence += 1
+        if self._envelope is not None:
+            self._publish_envelope(block, block_id, stress)
+
+    def _publish_envelope(self, block: ForceBlock, block_id, stress) -> None:
+        """The envelope windows this block's stress completes, one message for each stream they
+        belong to (two only after a discontinuity: the window it left incomplete first)."""
+        stamp_ns = block.header.stamp.sec * 1_000_000_000 + block.header.stamp.nanosec
+        for first_ns, windows in self._envelope.add(*block_id, stamp_ns, block.sample_period_s, stress):
+            out = StressEnvelope()
+            out.header.frame_id = block.header.frame_id
+            out.header.stamp.sec, out.header.stamp.nanosec = divmod(first_ns, 1_000_000_000)
+            out.run_id = self.run_id
+            out.sequence = self._envelope_sequence
+            out.source_name, out.source_run_id, out.source_sequence = block_id
+            out.first_sample = windows.first_sample
+            out.sample_period_s = windows.sample_period_s
+            out.window_samples = windows.window_samples
+            out.n_windows = windows.n_windows
+            set_array(out, "element_ids", self._element_ids, "I")
+            out.points_joined = self._points
+            out.labels_joined = self._labels
+            out.measure = self.measure
+            set_array(out, "min_pa", windows.minimum, "f")
+            set_array(out, "max_pa", windows.maximum, "f")
+            self._envelope_pub.publish(out)
+            self._envelope_sequence += 1
 
     def _diagnose(self, level, message: str, block_id) -> None:
         self._report(level, "stress_node: force blocks", message, {

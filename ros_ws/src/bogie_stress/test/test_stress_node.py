@@ -57,11 +57,12 @@ def stress_graph(context, table_file, **parameters):
     node = StressNode(context=context, parameter_overrides=[Parameter("table_path", value=str(table_file))] + [
         Parameter(name, value=value) for name, value in parameters.items()])
     peer = rclpy.create_node("peer", context=context)
-    graph = SimpleNamespace(node=node, received=[], diagnostics=[],
+    graph = SimpleNamespace(node=node, received=[], diagnostics=[], envelopes=[],
                             pub=peer.create_publisher(bogie_msgs.ForceBlock, "/bogie/forces", 100),
                             executor=SingleThreadedExecutor(context=context))
     peer.create_subscription(bogie_msgs.StressBlock, "/bogie/stress", graph.received.append, 100)
     peer.create_subscription(DiagnosticArray, "/diagnostics", graph.diagnostics.append, 100)
+    peer.create_subscription(bogie_msgs.StressEnvelope, "/bogie/stress_envelope", graph.envelopes.append, 100)
     graph.executor.add_node(node)
     graph.executor.add_node(peer)
     try:
@@ -105,6 +106,46 @@ def test_force_blocks_in_stress_blocks_out(ros_context, table_file):
                 if status.level == DiagnosticStatus.ERROR]
     assert "missing ['B']" in messages[0] and "extra ['C']" in messages[1]
     assert "NaN or Inf" in messages[2] and "n_samples=4" in messages[3]
+
+
+def test_the_envelope_is_numpys_min_max_of_the_published_stress_over_windows(ros_context, table_file):
+    """Blocks of 50 samples at 500 Hz, 25 windows a second: windows of 20 samples, which straddle
+    the blocks; the envelope messages hold numpy's min and max of the stress blocks' samples over
+    each window (float32), with their stamps, identity and names; a gap restarts the windows
+    after the window it left incomplete (10 samples)."""
+    rng = np.random.default_rng(11)
+    forces = [rng.normal(scale=5e4, size=(50, 2)) for _ in range(5)]
+    with stress_graph(ros_context, table_file, hotspots=HOTSPOTS, envelope_rate_hz=25.0) as graph:
+        for sequence in (0, 1, 2, 4, 5):
+            graph.pub.publish(force_block(sequence, ["A", "B"], forces[min(sequence, 4)]))
+        assert spin_until(graph.executor, lambda: len(graph.received) == 5 and len(graph.envelopes) == 6)
+    stress = [np.asarray(out.data_pa).reshape(50, 2) for out in graph.received]
+    envelopes = graph.envelopes
+    assert [e.sequence for e in envelopes] == list(range(6))
+    assert {e.run_id for e in envelopes} == {graph.received[0].run_id}
+    assert [(e.source_sequence, e.first_sample, e.window_samples, e.n_windows) for e in envelopes] == [
+        (0, 0, 20, 2), (1, 40, 20, 3), (2, 100, 20, 2), (4, 140, 10, 1), (4, 0, 20, 2), (5, 40, 20, 3)]
+    streams = (np.concatenate(stress[:3]), np.concatenate(stress[3:]))
+    for e in envelopes:
+        signal = streams[0 if e.source_sequence < 4 or e.window_samples == 10 else 1]
+        rows = signal[e.first_sample:e.first_sample + e.n_windows * e.window_samples].reshape(
+            e.n_windows, e.window_samples, 2)
+        for field, extreme in (("min_pa", np.min), ("max_pa", np.max)):
+            np.testing.assert_array_equal(np.asarray(getattr(e, field), np.float32).reshape(-1, 2),
+                                          extreme(rows, axis=1).astype(np.float32))
+        block, offset = divmod(e.first_sample, 50)
+        sequence = (0, 1, 2)[block] if signal is streams[0] else (4, 5)[block]
+        assert (e.header.stamp.sec, e.header.stamp.nanosec) == (100 + sequence, offset * 2_000_000)
+        assert e.sample_period_s == 0.002 and e.measure == "signed_von_mises" and e.header.frame_id == "leading_bogie"
+        assert list(e.element_ids) == [1, 20] and e.points_joined == "centroid\nz1"
+
+
+def test_no_envelope_at_rate_zero(ros_context, table_file):
+    with stress_graph(ros_context, table_file, hotspots=HOTSPOTS, envelope_rate_hz=0.0) as graph:
+        assert graph.node.count_publishers("/bogie/stress_envelope") == 0
+        graph.pub.publish(force_block(0, ["A", "B"], np.zeros((50, 2))))
+        assert spin_until(graph.executor, lambda: len(graph.received) == 1)
+    assert graph.envelopes == []
 
 
 def test_bad_parameters_are_errors(ros_context, table_file, tmp_path):

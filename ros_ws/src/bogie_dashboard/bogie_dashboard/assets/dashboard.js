@@ -361,7 +361,7 @@
     const s = view.stress;
     setText($("stress-label"), s ? s.label + (s.measure ? " (" + s.measure.replace(/_/g, " ") + ")" : "") : "");
     stressPlot.update(w, s ? s.t_s : null, s ? [scaled(s.min_pa, 1e-6)] : [], s ? [scaled(s.max_pa, 1e-6)] : [],
-      ["#ef5350"], "waiting for /bogie/stress and /bogie/fatigue_state");
+      ["#ef5350"], "waiting for /bogie/stress_envelope and /bogie/fatigue_state");
     const fo = view.forces;
     if (fo) renderLegend(fo.channels);
     forcePlot.update(w, fo ? fo.t_s : null, fo ? fo.min_n.map((c) => scaled(c, 1e-3)) : [],
