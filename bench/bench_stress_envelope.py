@@ -23,7 +23,7 @@ import time
 
 import blas_one_thread  # noqa: F401  (before numpy)
 import numpy as np
-from bench_stress_superposition import CHANNELS, make_table
+from bench_stress_superposition import CHANNELS, best_times, make_table
 from bogie_common.hotspot_names import join_names
 from bogie_common.message_arrays import set_array
 
@@ -32,17 +32,6 @@ from bogie_stress.stress_envelope import BlockEnvelope
 CASES = [(100, 1000), (1000, 1000), (1000, 2000)]   # (samples per block, hotspots)
 PERIOD_S, RATE_HZ = 1e-4, 200.0
 TARGET_SHARE = 0.05
-
-
-def best_cpu(functions, repeats: int) -> list[float]:
-    """Best CPU time of this thread of each function over ``repeats`` rounds that run them in turn."""
-    best = [float("inf")] * len(functions)
-    for _ in range(repeats):
-        for k, function in enumerate(functions):
-            start = time.thread_time()
-            function()
-            best[k] = min(best[k], time.thread_time() - start)
-    return best
 
 
 def main(argv=None) -> int:
@@ -93,8 +82,8 @@ def main(argv=None) -> int:
             k = next(sequence)
             envelope.add("/dynamics_node", "run", k, k * n_samples * 100_000, PERIOD_S, stress)
 
-        sup, block, env, env_msg = best_cpu([lambda: table.superpose(forces, threads=1), stress_block,
-                                             envelope_only, stress_envelope], args.repeats)
+        sup, block, env, env_msg = best_times([lambda: table.superpose(forces, threads=1), stress_block,
+                                               envelope_only, stress_envelope], args.repeats, time.thread_time)
         share = env_msg / (sup + block)
         ok = share <= TARGET_SHARE
         failed |= not ok

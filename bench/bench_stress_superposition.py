@@ -46,14 +46,14 @@ def make_table(n_points: int, rng) -> UnitStressTable:
                            tensors, [1000.0] * len(CHANNELS), {})
 
 
-def best_times(functions, repeats: int) -> list[float]:
-    """Best time of each function over ``repeats`` rounds that run them in turn."""
+def best_times(functions, repeats: int, clock=time.perf_counter) -> list[float]:
+    """Best time (of ``clock``) of each function over ``repeats`` rounds that run them in turn."""
     best = [float("inf")] * len(functions)
     for _ in range(repeats):
         for k, function in enumerate(functions):
-            start = time.perf_counter()
+            start = clock()
             function()
-            best[k] = min(best[k], time.perf_counter() - start)
+            best[k] = min(best[k], clock() - start)
     return best
 
 
