@@ -11,7 +11,9 @@
   <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-numba</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
+  <!-- pip-only (no rosdep key): llvmlite -->
 
   <test_depend>std_msgs</test_depend>
   <test_depend>python3-pytest</test_depend>

@@ -104,8 +104,6 @@ def test_run_phases_runs_every_second_call_after_every_first_and_between(busy_wo
         assert kinds == ["first"] * 3 + ["between"] + ["second"] * 3
         assert sorted(item for what, item, _ in log if what == "second") == sorted(items)
         assert log[3][2] == threading.get_ident()             # between() on the calling thread
-        for item in items:                                      # an item's two calls on one thread
-            assert len({t for what, i, t in log if i == item}) == 1
         if not busy_workers:
             assert len({t for _, _, t in log}) == 3
     finally:
@@ -149,3 +147,85 @@ def test_channel_arrays_start_at_a_cache_line(n_channels):
             assert a.ctypes.data % CACHE_LINE_BYTES == 0
             assert a.shape == (n_channels,) and a.dtype == dtype and np.all(a == fill)
             assert a.flags.c_contiguous and a.flags.writeable
+
+
+@pytest.mark.parametrize("threads", [1, 2, 3])
+@pytest.mark.parametrize("n_channels", [13, 700, 2000, 100_000])
+def test_phase_shards_are_several_per_thread_and_wide(threads, n_channels):
+    from bogie_common.channel_threads import MIN_SHARD_CHANNELS, SHARDS_PER_THREAD
+
+    bounds = ChannelPool(threads).phase_shards(n_channels)
+    assert bounds[0][0] == 0 and bounds[-1][1] == n_channels
+    assert all(b == c for (_, b), (c, _) in zip(bounds[:-1], bounds[1:]))
+    if threads == 1:
+        assert bounds == [(0, n_channels)]
+    elif n_channels < threads * MIN_SHARD_CHANNELS:
+        assert bounds == shard_bounds(n_channels, threads)
+    else:
+        assert len(bounds) % threads == 0 and threads <= len(bounds) <= threads * SHARDS_PER_THREAD
+        assert min(b - a for a, b in bounds) >= MIN_SHARD_CHANNELS - ALIGN_CHANNELS
+
+
+def test_run_phases_a_slow_thread_holds_back_only_the_item_it_runs():
+    # One of the two threads is slow in its first item (it lost its core, say): the other
+    # takes every other item of the phase, and of the next phase.
+    pool = ChannelPool(2)
+    items = list(range(8))
+    ran = {"first": [], "second": []}
+    slow = []
+    lock = threading.Lock()
+
+    def note(phase):
+        def call(item):
+            with lock:
+                first_of_its_thread = phase == "first" and not slow
+                if first_of_its_thread and threading.get_ident() != caller:
+                    slow.append(item)
+                ran[phase].append((item, threading.get_ident()))
+            if slow and slow[0] == item and phase == "first":
+                threading.Event().wait(0.3)
+        return call
+
+    caller = threading.get_ident()
+    pool.run_phases(note("first"), note("second"), items, MIN_ITEMS_PER_THREAD * 2)
+    assert sorted(item for item, _ in ran["first"]) == items == sorted(item for item, _ in ran["second"])
+    if slow:      # the worker started while items were left: it ran only the slow one
+        assert [item for item, t in ran["first"] if t != caller] == slow
+    else:         # the worker started after the caller had taken every item
+        assert {t for _, t in ran["first"]} == {caller}
+
+
+def test_spin_wait_sees_another_thread_write_and_gives_up_after_its_budget():
+    import time
+
+    import numpy as np
+
+    from bogie_common.channel_threads import _spin_budget, _spin_until
+
+    signal = np.zeros(1, dtype=np.int64)
+    budget = _spin_budget()
+    assert budget >= 1
+    t = time.perf_counter()
+    assert not _spin_until(signal, 0, 1, budget)       # nobody writes: it gives up
+    assert time.perf_counter() - t < 0.1
+    writer = threading.Timer(0.02, signal.__setitem__, (0, 3))
+    writer.start()
+    try:
+        assert _spin_until(signal, 0, 3, 200_000 * budget)   # polls memory (not a value read once), <= 2 s
+    finally:
+        writer.join()
+
+
+def test_run_phases_workers_that_wait_longer_than_the_spin_sleep_and_wake():
+    # between() outlasts the workers' polling: they fall asleep and the go wakes them.
+    pool = ChannelPool(3)
+    items = pool.shards(100)
+    seconds, lock = [], threading.Lock()
+
+    def second(item):
+        with lock:
+            seconds.append(threading.get_ident())
+
+    pool.run_phases(lambda item: None, second, items, MIN_ITEMS_PER_THREAD * len(items),
+                    lambda: threading.Event().wait(0.05))
+    assert len(seconds) == len(items)

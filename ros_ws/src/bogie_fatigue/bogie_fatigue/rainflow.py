@@ -170,7 +170,7 @@ class StreamingRainflow:
         self._dscr = channel_array(n_channels)
         self._last_row = channel_array(n_channels)      # of a stress source's block (push_source)
         self._pool = ChannelPool(threads)
-        self._shards = [_Shard(c0, c1, self.record_cycles) for c0, c1 in self._pool.shards(n_channels)]
+        self._shards = [_Shard(c0, c1, self.record_cycles) for c0, c1 in self._pool.phase_shards(n_channels)]
         self.n_samples = 0
         self._records = [[] for _ in range(n_channels)] if self.record_cycles else None
 

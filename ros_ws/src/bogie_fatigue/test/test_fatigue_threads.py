@@ -39,7 +39,7 @@ def assert_same_state(a, b):
     np.testing.assert_array_equal(a.max_range, b.max_range)
 
 
-@pytest.mark.parametrize("n_channels", [1, 13, 37, 1101, 2500])
+@pytest.mark.parametrize("n_channels", [1, 13, 37, 1101, 2500, 4500])
 @pytest.mark.parametrize("threads", [2, 3])
 def test_threads_give_the_single_thread_state_bit_for_bit(n_channels, threads):
     rng = np.random.default_rng(n_channels)
@@ -47,8 +47,9 @@ def test_threads_give_the_single_thread_state_bit_for_bit(n_channels, threads):
     x = rough(rng, n, n_channels)
     one = pushed(x, 1, 3)
     many = pushed(x, threads, 3)
-    expected_shards = min(threads, -(-n_channels // ALIGN_CHANNELS))
-    assert len(many._shards) == expected_shards and many.threads == threads
+    assert many.threads == threads
+    several = {(4500, 2): 4}     # shards per thread: 2 (at least 1,024 channels wide)
+    assert len(many._shards) == several.get((n_channels, threads), min(threads, -(-n_channels // ALIGN_CHANNELS)))
     assert np.all(one.damage > 0)
     assert_same_state(one, many)
 
