@@ -25,10 +25,11 @@ envelope of 1,000 hotspots only the traced hotspots' columns are read.
 
 Parameters (read-only, set at start): ``address`` (default 127.0.0.1), ``port`` (0 picks a
 free port), ``token`` or ``token_file`` (required for a non-loopback address),
-``update_rate_hz``, ``window_s``, ``trace_hotspots`` and ``bogies`` ("": the node's own namespace's topics;
-"leading,trailing": the chains in those namespaces, below the node's, as ``bogie run --bogies``
-and two_bogies.launch.xml run them; the page then has a selector per bogie). A refused
-setting ends the program with status 2 and a one-line error.
+``update_rate_hz``, ``window_s``, ``trace_hotspots``, ``table_hotspots`` (the page's table: the
+critical hotspot and the most damaged; ``/hotspots.json`` lists every hotspot) and ``bogies``
+("": the node's own namespace's topics; "leading,trailing": the chains in those namespaces, below
+the node's, as ``bogie run --bogies`` and two_bogies.launch.xml run them; the page then has a
+selector per bogie). A refused setting ends the program with status 2 and a one-line error.
 """
 from __future__ import annotations
 
@@ -75,6 +76,8 @@ PARAMETERS = (
     ParameterSpec("window_s", 20.0, "Length of the stress and force traces shown [s].", 0.1, 3600.0),
     ParameterSpec("trace_hotspots", 8, "Hotspots whose stress trace is kept: the critical one and the next most "
                   "damaged (a hotspot that becomes critical has its trace already).", 1, 1000),
+    ParameterSpec("table_hotspots", 20, "Hotspots the page's damage table lists, the critical one and the most "
+                  "damaged (every page update carries them); /hotspots.json has them all.", 1, 100000),
     ParameterSpec("bogies", "", "Bogies shown: \"\" = the topics of the node's own namespace; a comma-separated "
                   "list (leading,trailing) = the bogie/... topics of each namespace of that name."),
 )
@@ -171,10 +174,12 @@ class DashboardNode(Node):
             token = self._token(values["token"], values["token_file"])
             namespaces = bogie_namespaces(self.get_namespace(), values["bogies"])
             self._state = DashboardState(window_s=float(values["window_s"]), bogies=namespaces,
-                                         trace_hotspots=int(values["trace_hotspots"]))
+                                         trace_hotspots=int(values["trace_hotspots"]),
+                                         table_hotspots=int(values["table_hotspots"]))
             self._server = DashboardServer(
                 self._state.snapshot_json, address=values["address"], port=values["port"], token=token,
-                update_rate_hz=float(values["update_rate_hz"]), log=self.get_logger().debug)
+                update_rate_hz=float(values["update_rate_hz"]), log=self.get_logger().debug,
+                documents={"/hotspots.json": self._state.hotspots_json})
         except (DashboardConfigError, DashboardInputError, TraceInputError) as error:
             self.destroy_node()
             raise DashboardConfigError(str(error)) from error

@@ -12,7 +12,10 @@ the only resources are
                        ``data:`` line of JSON with the state snapshot, ``update_rate_hz``
                        times a second,
 * ``/state.json``      the current snapshot once (for scripts and tests): the text of the
-                       broadcaster's latest frame, at most one tick old.
+                       broadcaster's latest frame, at most one tick old,
+* ``documents``        further JSON documents built when asked (the dashboard node's
+                       ``/hotspots.json``: every hotspot's row, where the snapshot lists the
+                       table's top ones).
 
 A broadcaster thread builds and serialises one snapshot per tick and every open stream and
 every ``/state.json`` request sends that same text, so the cost grows neither with the number
@@ -170,12 +173,14 @@ class DashboardServer:
 
     def __init__(self, snapshot: Callable[[], dict | str], address: str = "127.0.0.1", port: int = 0,
                  token: str = "", update_rate_hz: float = 4.0, max_streams: int = 16,
-                 log: Callable[[str], None] | None = None, assets_dir: Path = ASSETS_DIR):
+                 log: Callable[[str], None] | None = None, assets_dir: Path = ASSETS_DIR,
+                 documents: dict[str, Callable[[], str]] | None = None):
         check_settings(address, port, token)
         if not (isinstance(update_rate_hz, (int, float)) and 0 < update_rate_hz <= MAX_UPDATE_RATE_HZ):
             raise DashboardConfigError(
                 f"update_rate_hz: must be > 0 and <= {MAX_UPDATE_RATE_HZ}, got {update_rate_hz!r}")
         self._assets = load_assets(assets_dir)
+        self._documents = dict(documents or {})   # path -> JSON text, built per request
         self._token = token
         self._address = address
         self._log = log
@@ -307,6 +312,9 @@ class _Handler(BaseHTTPRequestHandler):
             self._reply(HTTPStatus.OK, body, "application/json", cookie, send_body)
         elif path == "/events":
             self._stream(cookie, send_body)
+        elif path in self.dashboard._documents:
+            body = self.dashboard._documents[path]().encode("utf-8") if send_body else b""
+            self._reply(HTTPStatus.OK, body, "application/json", cookie, send_body)
         else:
             self._refuse(HTTPStatus.NOT_FOUND, send_body=send_body)
 

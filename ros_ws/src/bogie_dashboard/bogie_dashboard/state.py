@@ -145,6 +145,20 @@ def hotspot_key(element_id: int, point: str) -> str:
     return f"{int(element_id)}/{point}"
 
 
+def table_rows(f: "FatigueSummary", n_rows: int) -> np.ndarray:
+    """The indices (ascending: the state's order) of the ``n_rows`` hotspots the page's table
+    lists: the critical one and the most damaged (``damage_with_residue``; ties, as when every
+    damage is 0, go to the larger ``max_range_pa``: the stress range nearest to doing damage)."""
+    n = len(f.element_ids)
+    if n <= n_rows:
+        return np.arange(n)
+    damage = np.nan_to_num(np.asarray(f.damage_with_residue, dtype=float), nan=-np.inf)
+    max_range = np.nan_to_num(np.asarray(f.max_range_pa, dtype=float), nan=-np.inf)
+    order = np.lexsort((-max_range, -damage))
+    chosen = [int(f.critical_index)] + [int(i) for i in order[:n_rows] if i != f.critical_index][:n_rows - 1]
+    return np.sort(np.array(chosen, dtype=np.intp))
+
+
 def json_number(value: float) -> float | str | None:
     """A float for JSON: finite as is, +-inf as "Infinity"/"-Infinity" (JS ``Number()``
     reads them back), NaN as None. Plain JSON has no non-finite numbers."""
@@ -236,7 +250,8 @@ class _BogieView:
         self.stress_columns: _StressColumns | None = None
         self.stress_measure = ""
         self.fatigue: FatigueSummary | None = None
-        self.fatigue_text: str | None = None      # the state's JSON without age_s, made on demand
+        self.fatigue_text: str | None = None      # the state's JSON (its table's rows) without age_s, on demand
+        self.full_text: str | None = None         # the same with every hotspot (hotspots_json), on demand
         self.traced: tuple[str, ...] | None = None  # hotspot keys whose stress is kept (None: no state yet)
         self.motion: dict | None = None
         self.topic = {kind: bogie_topic(name, kind) for kind in BOGIE_TOPICS}
@@ -248,15 +263,19 @@ class DashboardState:
     ``bogies`` names the bogies shown (namespaces without the slash; ``""`` the root
     namespace); the ``bogie`` argument of the update methods picks one (None: the first).
     ``trace_hotspots``: how many hotspots' stress is kept per bogie (the critical one first).
+    ``table_hotspots``: how many hotspots the snapshot's table lists per bogie (the critical one and
+    the most damaged, see :func:`table_rows`); :meth:`hotspots_json` has them all.
     """
 
     def __init__(self, window_s: float = 20.0, n_buckets: int = 300, max_diagnostics: int = 32,
                  clock: Callable[[], float] = time.monotonic, bogies: Sequence[str] = ("",),
-                 trace_hotspots: int = 8):
+                 trace_hotspots: int = 8, table_hotspots: int = 20):
         if not (isinstance(max_diagnostics, int) and max_diagnostics >= 1):
             raise DashboardInputError(f"max_diagnostics: must be an integer >= 1, got {max_diagnostics!r}")
         if not (isinstance(trace_hotspots, int) and trace_hotspots >= 1):
             raise DashboardInputError(f"trace_hotspots: must be an integer >= 1, got {trace_hotspots!r}")
+        if not (isinstance(table_hotspots, int) and table_hotspots >= 1):
+            raise DashboardInputError(f"table_hotspots: must be an integer >= 1, got {table_hotspots!r}")
         if not bogies or len(set(bogies)) != len(bogies) or any(not isinstance(b, str) for b in bogies):
             raise DashboardInputError(f"bogies: one or more distinct names expected, got {list(bogies)!r}")
         self._lock = threading.Lock()
@@ -266,6 +285,7 @@ class DashboardState:
         self._diagnostics: OrderedDict[str, tuple[DiagnosticEntry, float]] = OrderedDict()
         self._max_diagnostics = max_diagnostics
         self._trace_hotspots = trace_hotspots
+        self._table_hotspots = table_hotspots
         self._received = {topic: _TopicCount() for view in self._bogies.values() for topic in view.topic.values()}
         self._received[topics.DIAGNOSTICS] = _TopicCount()
 
@@ -290,19 +310,13 @@ class DashboardState:
         traced = self._most_damaged(summary)
         view = self._view(bogie)
         with self._lock:
-            view.fatigue, view.fatigue_text, view.traced = summary, None, traced
+            view.fatigue, view.fatigue_text, view.full_text, view.traced = summary, None, None, traced
             self._count(view.topic["fatigue"])
 
     def _most_damaged(self, f: FatigueSummary) -> tuple[str, ...]:
-        """The keys of the critical hotspot and the next most damaged, ``trace_hotspots`` in all."""
-        n = len(f.element_ids)
-        if not n:
-            return ()
-        damage = np.asarray(f.damage_with_residue, dtype=float)
-        k = min(self._trace_hotspots, n)
-        top = np.argpartition(-np.nan_to_num(damage, nan=-np.inf), k - 1)[:k] if k < n else np.arange(n)
-        chosen = [int(f.critical_index)] + [int(i) for i in top if i != f.critical_index][:k - 1]
-        return tuple(hotspot_key(f.element_ids[i], f.points[i]) for i in chosen)
+        """The keys of the critical hotspot and the next most damaged, ``trace_hotspots`` in all
+        (:func:`table_rows`)."""
+        return tuple(hotspot_key(f.element_ids[i], f.points[i]) for i in table_rows(f, self._trace_hotspots))
 
     def add_stress_envelope(self, stamp_s: float, window_period_s: float, element_ids: Sequence[int],
                             points: Sequence[str], labels: Sequence[str], measure: str,
@@ -373,7 +387,7 @@ class DashboardState:
         bogies = []
         for view, fatigue, text, stress, forces, labels, measure, motion in taken:
             if fatigue is not None and text is None:
-                text = self._fatigue_text(fatigue)
+                text = self._fatigue_text(fatigue, table_rows(fatigue, self._table_hotspots))
                 with self._lock:
                     if view.fatigue is fatigue:
                         view.fatigue_text = text
@@ -392,6 +406,23 @@ class DashboardState:
             ("diagnostics", encode_json([self._status_json(status, age) for status, age in diagnostics])),
             ("topics", encode_json(seen))])
 
+    def hotspots_json(self) -> str:
+        """Every hotspot of each bogie's latest fatigue state (what the snapshot's table lists and
+        the rest), as ``{"fatigue": <the first bogie's>, "bogies": [{"name", "fatigue"}, ...]}``:
+        the page's "all hotspots" (``/hotspots.json``). Encoded once per state, when asked."""
+        with self._lock:
+            taken = [(view, view.fatigue, view.full_text) for view in self._bogies.values()]
+        parts = []
+        for view, fatigue, text in taken:
+            if fatigue is not None and text is None:
+                text = self._fatigue_text(fatigue)
+                with self._lock:
+                    if view.fatigue is fatigue:
+                        view.full_text = text
+            parts.append((view.name, "null" if fatigue is None else text))
+        listed = ",".join(_json_object([("name", encode_json(name)), ("fatigue", text)]) for name, text in parts)
+        return _json_object([("fatigue", parts[0][1]), ("bogies", f"[{listed}]")])
+
     def snapshot(self) -> dict:
         """:meth:`snapshot_json` read back: the same content as plain values (for tests and scripts)."""
         return json.loads(self.snapshot_json())
@@ -406,25 +437,31 @@ class DashboardState:
         return {topic: entry.json(now) for topic, entry in self._received.items()}
 
     @classmethod
-    def _fatigue_text(cls, f: FatigueSummary) -> str:
+    def _fatigue_text(cls, f: FatigueSummary, rows: np.ndarray | None = None) -> str:
         """:meth:`_fatigue_json` as JSON text, its hotspots encoded ``_ROWS_PER_CALL`` at a time:
         json.dumps holds the GIL for the whole of one call (16 ms for 1,000 hotspots on a loaded
         core), which a web request or, in one process, the graph would wait for."""
-        fatigue = cls._fatigue_json(f)
+        fatigue = cls._fatigue_json(f, rows)
         rows = fatigue.pop("hotspots")
         listed = ",".join(encode_json(rows[i:i + _ROWS_PER_CALL])[1:-1] for i in range(0, len(rows), _ROWS_PER_CALL))
         return f'{encode_json(fatigue)[:-1]},"hotspots":[{listed}]}}'
 
     @staticmethod
-    def _fatigue_json(f: FatigueSummary) -> dict:
-        """A fatigue state for the page (without ``age_s``): one entry per hotspot."""
-        damage = np.asarray(f.damage_with_residue, dtype=float)
+    def _fatigue_json(f: FatigueSummary, rows: np.ndarray | None = None) -> dict:
+        """A fatigue state for the page (without ``age_s``): an entry per hotspot of ``rows``
+        (ascending indices; None: every hotspot), ``critical_index`` the critical one's place among
+        them, ``hotspots_total`` the state's hotspots."""
+        n = len(f.element_ids)
+        rows = np.arange(n) if rows is None else np.asarray(rows, dtype=np.intp)
+        damage = np.asarray(f.damage_with_residue, dtype=float)[rows]
         with np.errstate(invalid="ignore", over="ignore"):
             fraction = damage / f.critical_damage
-        ids = np.asarray(f.element_ids).tolist()
-        columns = zip(ids, f.points, f.labels, *(_json_values(v) for v in (
-            damage, fraction, f.damage_closed, f.cycles_counted, f.max_range_pa, f.damage_rate_per_km,
-            f.damage_rate_per_hour, f.remaining_life_km, f.remaining_life_hours)))
+        ids = np.asarray(f.element_ids)[rows].tolist()
+        listed = rows.tolist()
+        columns = zip(ids, [f.points[i] for i in listed], [f.labels[i] for i in listed], *(
+            _json_values(v) for v in (damage, fraction, *(np.asarray(a, dtype=float)[rows] for a in (
+                f.damage_closed, f.cycles_counted, f.max_range_pa, f.damage_rate_per_km, f.damage_rate_per_hour,
+                f.remaining_life_km, f.remaining_life_hours)))))
         hotspots = [{
             "key": hotspot_key(element, point), "element_id": element, "point": point, "label": label,
             "damage": d, "fraction": fr, "damage_closed": dc, "cycles": cycles, "max_range_pa": max_range,
@@ -433,7 +470,9 @@ class DashboardState:
             in columns]
         return {
             "stamp_s": f.stamp_s, "frame_id": f.frame_id,
-            "critical_damage": f.critical_damage, "critical_index": int(f.critical_index),
+            "critical_damage": f.critical_damage,
+            "critical_index": int(np.searchsorted(rows, f.critical_index)) if n else int(f.critical_index),
+            "hotspots_total": n,
             "sn_curve": f.sn_curve, "mean_stress_model": f.mean_stress_model,
             "elapsed_s": json_number(f.elapsed_s), "distance_m": json_number(f.distance_m),
             "last_source_name": f.last_source_name, "last_run_id": f.last_run_id,

@@ -144,6 +144,9 @@ def test_topics_reach_the_page_state_unchanged(ros_context, spun):
     assert shown[recorder.name]["values"] == [["file_path", "bags/run/run_0.mcap"]]
     assert ["url", node.url] in shown["dashboard_node"]["values"]
     assert snap["stress"] is None  # the malformed block was refused
+    everything = get_json(node.url + "hotspots.json")["fatigue"]
+    assert [h["damage"] for h in everything["hotspots"]] == list(sent.damage_with_residue)
+    assert everything["hotspots_total"] == 2 and f["hotspots_total"] == 2
 
 
 def test_the_state_json_carries_both_bogies_with_their_stream_identity(ros_context, spun):

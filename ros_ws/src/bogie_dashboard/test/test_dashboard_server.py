@@ -286,3 +286,19 @@ def test_a_pre_encoded_snapshot_is_sent_as_it_is():
         events = read_events(response, 2)
         response.close()
     assert events[1]["data"] == text
+
+
+def test_a_document_is_built_per_request_and_protected_like_the_rest():
+    built = []
+
+    def document():
+        built.append(1)
+        return '{"all":[1,2,3]}'
+    with DashboardServer(lambda: SNAPSHOT, port=0, token=TOKEN, update_rate_hz=20.0,
+                         documents={"/hotspots.json": document}) as server:
+        refused, _ = request(server.port, "/hotspots.json")
+        assert refused.status == 401 and not built
+        for expected in (1, 2):
+            response, body = request(server.port, "/hotspots.json", headers={"Authorization": "Bearer " + TOKEN})
+            assert response.status == 200 and response.getheader("Content-Type") == "application/json"
+            assert json.loads(body) == {"all": [1, 2, 3]} and len(built) == expected

@@ -326,3 +326,35 @@ def test_the_fatigue_text_encoded_in_pieces_is_the_json_of_the_whole(n):
     text = DashboardState._fatigue_text(f)
     assert json.loads(text) == json.loads(json.dumps(DashboardState._fatigue_json(f), allow_nan=False))
     assert len(json.loads(text)["hotspots"]) == n
+
+
+def test_the_table_lists_the_critical_and_the_most_damaged_and_hotspots_json_all():
+    """table_hotspots = 3 of 8: the critical hotspot (not the most damaged here: the fatigue node
+    names it) and the two most damaged, ties broken by the larger stress range, in the state's
+    order, critical_index pointing at it among them; hotspots_json has all 8 rows, each equal to
+    the table's row of the same hotspot."""
+    ids = list(range(1, 9))
+    damage = [0.1, 0.0, 0.4, 0.0, 0.2, 0.0, 0.0, 0.3]
+    ranges = [1e7, 5e7, 2e7, 9e7, 3e7, 8e7, 1e6, 4e7]
+    eight = dict(element_ids=ids, points=["z1"] * 8, labels=[f"w{i}" for i in ids], damage_closed=damage,
+                 damage_with_residue=damage, cycles_counted=[1] * 8, max_range_pa=ranges,
+                 damage_rate_per_km=[0.0] * 8, damage_rate_per_hour=[0.0] * 8, remaining_life_km=[1.0] * 8,
+                 remaining_life_hours=[1.0] * 8)
+    state = DashboardState(table_hotspots=3, bogies=("a", "b"))
+    state.update_fatigue(summary(**eight, critical_index=4), bogie="a")
+    f = state.snapshot()["fatigue"]
+    assert [h["key"] for h in f["hotspots"]] == ["3/z1", "5/z1", "8/z1"]   # 0.4, the critical 0.2, 0.3
+    assert f["hotspots_total"] == 8 and f["hotspots"][f["critical_index"]]["key"] == "5/z1"
+    zero = dict(eight, damage_with_residue=[0.0] * 8, damage_closed=[0.0] * 8)
+    state.update_fatigue(summary(**zero, critical_index=0), bogie="a")
+    f = state.snapshot()["fatigue"]   # no damage anywhere: the largest ranges (9e7, 8e7) beside the critical
+    assert [h["key"] for h in f["hotspots"]] == ["1/z1", "4/z1", "6/z1"] and f["critical_index"] == 0
+    everything = json.loads(state.hotspots_json())
+    assert everything["bogies"][1] == {"name": "b", "fatigue": None}
+    full = everything["fatigue"]
+    assert everything["bogies"][0] == {"name": "a", "fatigue": full}
+    assert [h["key"] for h in full["hotspots"]] == [f"{i}/z1" for i in ids] and full["critical_index"] == 0
+    assert full["hotspots_total"] == 8
+    rows = {h["key"]: h for h in full["hotspots"]}
+    assert all(rows[h["key"]] == h for h in f["hotspots"])
+    assert [h["max_range_pa"] for h in full["hotspots"]] == ranges

@@ -216,6 +216,9 @@
         + sig(num(h.rate_per_hour), 2) + " /h · life " + grouped(num(h.life_km)) + " km, "
         + grouped(num(h.life_hours)) + " h");
     });
+    setText($("hotspots-shown"), f.hotspots.length < f.hotspots_total
+      ? "the " + f.hotspots.length + " most damaged of " + String(f.hotspots_total) + " hotspots"
+      : String(f.hotspots_total) + " hotspots");
     setText($("model"), f.sn_curve + (f.mean_stress_model ? " · " + f.mean_stress_model : ""));
     setText($("elapsed"), duration(num(f.elapsed_s)));
     setText($("frame-id"), f.frame_id || "");
