@@ -10,10 +10,11 @@ same parameters, same exit status on a bad one, ``destroy_node`` on the way out)
 companion (``GraphCompanion``) that
 
 * publishes the node's counters (``graph_counters.node_counters``) on
-  ``graph_counters.COUNTERS_TOPIC`` after every spin that changed them, with the number of
-  subscriptions matched by each of its block publishers (``matched:<topic>``, asked every
-  ``MATCHED_PERIOD_S``) and the dashboard's URL, so that the runner decides the start and
-  the end of the run on the same counters as in one process;
+  ``graph_counters.COUNTERS_TOPIC`` when they changed (``counters_due``: a block count by
+  COUNTERS_STEP_BLOCKS, any other counter at once, whatever changed after COUNTERS_PERIOD_S),
+  with the number of subscriptions matched by each of its block publishers
+  (``matched:<topic>``, asked every ``MATCHED_PERIOD_S``) and the dashboard's URL, so that
+  the runner decides the start and the end of the run on the same counters as in one process;
 * for the source, reads every node's counters there and holds the source back until every
   node of ``--graph`` has reported and while a hop has ``MAX_BLOCKS_IN_FLIGHT`` blocks under
   way (the in-process flow gate, across processes), and keeps the finished source's process
@@ -75,13 +76,35 @@ class CountersBoard:
 MATCHED_PERIOD_S = 0.2
 
 
+#: Counters go out when a block count has moved by COUNTERS_STEP_BLOCKS since the last
+#: publication, when another counter changed (finished, matched, healthy), and when anything
+#: changed COUNTERS_PERIOD_S after the last one [s]: a publication after every block cost each
+#: node process 0.26 ms of CPU per block (and every reader a message to take), 0.8 ms of the
+#: graph's ~12 ms per block of 100 samples. The flow gate's view of a hop lags by less than
+#: COUNTERS_STEP_BLOCKS (MAX_BLOCKS_IN_FLIGHT is 8), the end of a run is seen at most
+#: COUNTERS_PERIOD_S later.
+COUNTERS_STEP_BLOCKS = 4
+COUNTERS_PERIOD_S = 0.05
+BLOCK_COUNTS = ("received", "published", "recorded")
+
+
+def counters_due(counters: dict, last: dict | None, since_s: float) -> bool:
+    """Whether ``counters`` should go out, ``last`` having gone out ``since_s`` ago (None: never)."""
+    if counters == last:
+        return False
+    if last is None or since_s >= COUNTERS_PERIOD_S:
+        return True
+    return any(abs(value - last.get(key, 0)) >= COUNTERS_STEP_BLOCKS if key in BLOCK_COUNTS
+               else value != last.get(key) for key, value in counters.items())
+
+
 class GraphCompanion:
     """Publishes ``node``'s counters; for a source also its flow gate (module docstring)."""
 
     def __init__(self, name: str, node, graph: tuple[str, ...] = ()):
         self.name, self.node, self.graph = name, node, graph
         self._pub = node.create_publisher(DiagnosticStatus, COUNTERS_TOPIC, COUNTERS_PUB_QOS)
-        self._last = None
+        self._last, self._last_s = None, 0.0
         self._matched, self._matched_due = {}, 0.0
         self.stay = name in SOURCES
         if self.stay:
@@ -103,10 +126,10 @@ class GraphCompanion:
             self._matched, self._matched_due = matched_counters(self.node), now + MATCHED_PERIOD_S
         counters = node_counters(self.name, self.node, chains_of(self.graph))
         counters.update(self._matched)
-        if counters != self._last:
+        if counters_due(counters, self._last, now - self._last_s):
             extra = {"url": self.node.url} if hasattr(self.node, "url") else None
             self._pub.publish(counters_message(self.name, counters, extra))
-            self._last = counters
+            self._last, self._last_s = counters, now
 
 
 PR_SET_PDEATHSIG = 1   # prctl(2) option: the signal this process gets when its parent ends
