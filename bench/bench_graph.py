@@ -252,24 +252,30 @@ class Timeline:
 
 def observer_node(context, timeline: Timeline, forces: bool = False):
     """A node that records every FatigueState's arrival time (and, with ``forces``, every
-    force block's arrival as its publication: the graph across processes)."""
+    force block's arrival as its publication: the graph across processes). It takes them as
+    their CDR bytes, read by bogie_recording's CDR reader (the dashboard's ``cdr_decoder``),
+    the arrival time taken first: a rosidl message built in Python cost the benchmark's
+    process 117 us per force block and 163 us per state, against 28 and 48."""
     from bogie_common import topics
     from bogie_common.qos import BLOCK_QOS, STATE_QOS
+    from bogie_dashboard.dashboard_node import cdr_decoder
     from bogie_msgs.msg import FatigueState, ForceBlock
     from rclpy.node import Node
 
     node = Node("bench_state_observer", context=context)
+    decode_state, decode_forces = cdr_decoder(FatigueState), cdr_decoder(ForceBlock)
 
-    def on_state(msg):
-        timeline.states.append((time.monotonic(), msg.blocks_accepted, msg.last_sequence,
-                                msg.sequence_gaps, msg.blocks_rejected))
+    def on_state(data):
+        arrival, msg = time.monotonic(), decode_state(data)
+        timeline.states.append((arrival, msg.blocks_accepted, msg.last_sequence, msg.sequence_gaps,
+                                msg.blocks_rejected))
 
-    def on_forces(msg):
-        timeline.publication(msg.sequence)
+    def on_forces(data):
+        timeline.publication(decode_forces(data).sequence)
 
-    node.create_subscription(FatigueState, topics.FATIGUE_STATE, on_state, STATE_QOS)
+    node.create_subscription(FatigueState, topics.FATIGUE_STATE, on_state, STATE_QOS, raw=True)
     if forces:
-        node.create_subscription(ForceBlock, topics.FORCES, on_forces, BLOCK_QOS)
+        node.create_subscription(ForceBlock, topics.FORCES, on_forces, BLOCK_QOS, raw=True)
     return node
 
 

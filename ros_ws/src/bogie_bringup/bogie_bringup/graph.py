@@ -155,6 +155,12 @@ def chain_overrides(config_path: Path, bogies: tuple[str, ...], overrides: dict 
     return out
 
 
+#: How often the runner checks its node processes, its tick and the end of the run while
+#: messages keep its spins short [s]: after every spin (2-3 per block) they cost the runner
+#: 45 us each.
+CHECK_PERIOD_S = 0.01
+
+
 class FiniteRun:
     """``run()`` of a graph to the end of a finite run, on its ``counters()`` (graph_counters):
     spin ``executor`` until the damage path is drained, then let a healthy recorder catch up.
@@ -211,8 +217,13 @@ class FiniteRun:
                 signal.signal(signal.SIGINT, previous_sigint)
 
     def _run_until(self, deadline: float | None, on_tick: Callable | None, settle_s: float) -> bool:
+        next_check = 0.0
         while self.context.ok():
             self._spin_once(0.05)
+            now = time.monotonic()
+            if now < next_check:   # a spin per message: the checks at most every CHECK_PERIOD_S
+                continue
+            next_check = now + CHECK_PERIOD_S
             self._check()
             if on_tick is not None:
                 on_tick(self)

@@ -1,8 +1,11 @@
 """A passive node of the graph runner: watches progress and fetches the final fatigue state.
 
-It only subscribes (forces for distance and speed, the fatigue state) and calls the
-fatigue node's ``get_state`` service; it changes nothing in the graph. Its names are relative:
-a monitor made in a bogie's namespace (``namespace="/leading"``) watches that bogie's chain.
+It only subscribes (the forces, for distance and speed) and calls the fatigue node's
+``get_state`` service; it changes nothing in the graph. Its names are relative: a monitor
+made in a bogie's namespace (``namespace="/leading"``) watches that bogie's chain. The
+forces are taken as their CDR bytes and read by bogie_recording's CDR reader (the
+dashboard's ``cdr_decoder``): 28 against 117 us per block for a rosidl message built in
+Python (bench_graph's runner takes every block).
 """
 from __future__ import annotations
 
@@ -11,31 +14,29 @@ import time
 from rclpy.node import Node
 
 from bogie_common import topics
-from bogie_common.qos import BLOCK_QOS, STATE_QOS
+from bogie_common.qos import BLOCK_QOS
+from bogie_dashboard.dashboard_node import cdr_decoder
 from bogie_msgs.msg import FatigueState, ForceBlock
 from bogie_msgs.srv import GetFatigueState
 
 
 class GraphMonitor(Node):
-    """Latest distance / speed / fatigue state seen on the graph's topics."""
+    """Latest distance / speed seen on the graph's forces; the fatigue state on request."""
 
     def __init__(self, fatigue_node: str = "fatigue_node", **node_kwargs):
         super().__init__("bogie_graph_monitor", **node_kwargs)
         self.distance_m = 0.0
         self.speed_m_s = 0.0
         self.stamp_s = 0.0
-        self.latest_state: FatigueState | None = None
-        self.create_subscription(ForceBlock, topics.FORCES, self._on_forces, BLOCK_QOS)
-        self.create_subscription(FatigueState, topics.FATIGUE_STATE, self._on_state, STATE_QOS)
+        self._decode_forces = cdr_decoder(ForceBlock)
+        self.create_subscription(ForceBlock, topics.FORCES, self._on_forces, BLOCK_QOS, raw=True)
         self._client = self.create_client(GetFatigueState, f"{fatigue_node}/get_state")
 
-    def _on_forces(self, msg: ForceBlock) -> None:
+    def _on_forces(self, data: bytes) -> None:
+        msg = self._decode_forces(data)
         self.distance_m = msg.distance_m + msg.speed_m_s * msg.sample_period_s * msg.n_samples
         self.speed_m_s = msg.speed_m_s
         self.stamp_s = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
-
-    def _on_state(self, msg: FatigueState) -> None:
-        self.latest_state = msg
 
     def fetch_state(self, executor, timeout_s: float = 10.0, write_checkpoint: bool = True,
                     resend_s: float = 2.0) -> FatigueState:

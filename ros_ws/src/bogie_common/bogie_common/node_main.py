@@ -37,6 +37,11 @@ from .parameters import ParameterFileError, check_ros_arguments
 RCLError = rclpy_implementation.RCLError
 
 FLUSH_TIMEOUT_S = 5.0   # how long a finished source waits for its last messages to be acknowledged
+#: The longest wait of a spin with a companion, which is ticked after every spin [s]. A spin
+#: of rclpy's EventsExecutor that ends without an event costs 60-140 us of CPU whatever its
+#: timeout (one that ends with an event about 25 us): 0.01 s made a node process waiting for
+#: blocks of 10 ms pay one such spin per block.
+COMPANION_SPIN_S = 0.05
 
 
 #: The executors a node or a graph can be spun by (``make_executor``).
@@ -129,7 +134,7 @@ def run_node(node_class, name: str, args=None, companion=None, executor: str = "
         helper = companion(node) if companion is not None else None
         while rclpy.ok() and (not getattr(node, "finished", False) or (helper is not None and helper.stay)):
             try:
-                executor.spin_once(timeout_sec=0.1 if helper is None else 0.01)
+                executor.spin_once(timeout_sec=0.1 if helper is None else COMPANION_SPIN_S)
             except RCLError:
                 # A signal can shut the context down between rclpy.ok() and the wait set
                 # being built: that is a shutdown, not a failure.
