@@ -298,7 +298,7 @@ def list_events(flags, w, prev, at, ev_at, ev_val, nev):
 
 
 @njit(cache=True, nogil=True, error_model="numpy", inline="always")
-def row_events(row, prev, ds, at, flags, ev_at, ev_val, nev):
+def row_events(row, prev, ds, at, flags, ev_at, ev_val, nev, peak=None):
     """The events of one row of a tile (``row`` after ``prev``, directions ``ds``, updated),
     appended to ``ev_at``/``ev_val`` from ``nev`` as ``at + j`` for channel ``j`` of the tile
     (see :func:`scan_reversals`); returns the new event count, or -1 if the row holds a NaN
@@ -307,7 +307,9 @@ def row_events(row, prev, ds, at, flags, ev_at, ev_val, nev):
     A branch-free loop (vectorised by the compiler) sets a flag per channel (:func:`reversal`)
     and updates its direction; the flagged channels are then listed (:func:`list_events`:
     events are rare and unpredictable, a branch per channel would cost more than the loop).
-    ``flags`` (:func:`row_marks`): its flags past the row's width must be 0.
+    ``flags`` (:func:`row_marks`): its flags past the row's width must be 0. With ``peak``
+    (per channel of the tile), it is raised to each value's magnitude in the same loop (a
+    second pass over the row cost 5 % of the scan; meaningful only if the row is finite).
     """
     w = row.size
     hit = np.uint8(0)
@@ -318,6 +320,8 @@ def row_events(row, prev, ds, at, flags, ev_at, ev_val, nev):
         flags[j] = f
         hit |= f
         bad |= np.uint8((x - x) != 0.0)
+        if peak is not None:           # (compiled away without it)
+            peak[j] = max(peak[j], abs(x))
     if bad:
         return -1
     if not hit:
@@ -371,11 +375,9 @@ def scan_reversals(block, c0, c1, prev_row, dirn, dscr, ev_at, ev_val, abs_max):
                     _prefetch(flat, ahead + q)
             prev = prev_row[t0:t1] if s == 0 else block[s - 1, t0:t1]
             row = block[s, t0:t1]
-            nev = row_events(row, prev, ds, (s << 32) + t0, flags, ev_at, ev_val, nev)
+            nev = row_events(row, prev, ds, (s << 32) + t0, flags, ev_at, ev_val, nev, peak)
             if nev < 0:
                 return -1
-            for j in range(w):             # vectorised (the row is finite: checked above)
-                peak[j] = max(peak[j], abs(row[j]))
         for j in range(w):
             top = max(top, float(peak[j]))
     abs_max[0] = top
