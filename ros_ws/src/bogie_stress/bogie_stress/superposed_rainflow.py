@@ -23,7 +23,8 @@ from numba.np.unsafe.ndarray import to_fixed_tuple
 
 from .superposition import TENSOR_MEASURES
 from .tensor_invariants import MEASURE_CODES, SIGNED_VON_MISES, TILE_POINTS, _plane_signed_von_mises, \
-    _scaled_measure, channel_sum, start_tile, superposed_measure_by_component, tile_measure, tile_scratch
+    _scaled_measure, channel_sum, start_tile, superposed_measure_by_component, tile_measure, \
+    tile_scratch
 
 
 class SuperposedStress:
@@ -61,9 +62,13 @@ class SuperposedStress:
 
 
 #: Points per tile of the plane-stress signed von Mises loop: the tile's unit tensors (3 components
-#: x 6 channels x 128 points x 8 bytes, 18 kB) and its per-point rows stay in L1 (32 kB) while
-#: the samples go by.
+#: x 6 channels x 128 points x 8 bytes, 18 kB) stay in L1 (32 kB) while the samples go by.
 PLANE_TILE_POINTS = 128
+#: Rows of a plane-stress tile computed before their events are listed (``_plane_signed_rows``):
+#: the listing reads the rows' flags well after the loop stored them (a load of flags still in
+#: the store buffer waits for them: read straight after their row, that wait was most of the
+#: listing's cost), and the chunk's stresses (17 rows x 1 kB) stay in L1 beside the tensors.
+PLANE_CHUNK_ROWS = 16
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
@@ -75,18 +80,18 @@ def superposed_reversals(unit, forces, code, channels, c0, c1, prev_row, dirn, d
     ``c0 <= j < c1``, without forming the block.
 
     Per tile of points and per sample: the tile's row of stress, then its events against the
-    previous row; the two rows swap buffers. A tile of plane-stress points under signed von
-    Mises (every point of the built-in frame) runs one loop per sample
-    (:func:`_plane_signed_rows`); any other, ``tile_measure`` and then ``row_events``. Events are
-    listed tile by tile, row by row (time order per point, all the counter needs), in the format
-    of ``scan_reversals``.
+    previous row. A tile of plane-stress points under signed von Mises (every point of the
+    built-in frame) runs :func:`_plane_signed_rows`; any other, ``tile_measure`` and then
+    ``row_events`` row by row (the two rows swap buffers). Events are listed tile by tile, row
+    by row (time order per point, all the counter needs), in the format of ``scan_reversals``.
     Also writes the points' last row to ``last_row`` and the largest |stress| to
     ``abs_max[0]``. Returns the number of events (those beyond the buffers' size are
     counted, not stored: the caller grows them and runs the scan again), or -1 if a stress
     is NaN or infinite. Reads and writes only the points c0..c1-1 of the per-point arrays.
     """
     n = forces.shape[0]
-    width = PLANE_TILE_POINTS if code == SIGNED_VON_MISES else TILE_POINTS
+    plane = code == SIGNED_VON_MISES
+    width = PLANE_TILE_POINTS if plane else TILE_POINTS
     tile = tile_scratch(unit.shape[0])
     flags = row_marks(width)
     prev, row = np.empty(width), np.empty(width)
@@ -99,27 +104,29 @@ def superposed_reversals(unit, forces, code, channels, c0, c1, prev_row, dirn, d
         w = min(c1, t0 + width) - t0
         n_active = start_tile(unit, t0, w, tile)
         comps = tile[2]
+        ds = dscr[t0:t0 + w]
+        if plane and n_active == 3 and comps[0] == 0 and comps[1] == 1 and comps[2] == 3:
+            for jj in range(w):
+                prev[jj] = prev_row[t0 + jj]
+            nev, tile_top = _plane_signed_rows(tile[1], forces, channels, w, t0, prev, ds, ev_at, ev_val, nev)
+            if nev < 0:
+                return -1
+            for jj in range(w):
+                last_row[t0 + jj] = prev[jj]
+            top = max(top, tile_top)
+            continue
         flags[:] = 0
         for jj in range(w):
             prev[jj] = prev_row[t0 + jj]
             peak[jj] = 0.0
-        ds = dscr[t0:t0 + w]
-        if code == SIGNED_VON_MISES and n_active == 3 and comps[0] == 0 and comps[1] == 1 and comps[2] == 3:
-            nev = _plane_signed_rows(tile[1], forces, channels, w, t0, prev, row, ds, peak, flags, ev_at, ev_val,
-                                     nev)
+        for s in range(n):
+            tile_measure(tile, n_active, forces[s], w, code, row)
+            nev = row_events(row[:w], prev[:w], ds, (s << 32) + t0, flags, ev_at, ev_val, nev)
             if nev < 0:
                 return -1
-            if n % 2:          # the rows swapped an odd number of times: the last is in ``row``
-                prev, row = row, prev
-        else:
-            for s in range(n):
-                tile_measure(tile, n_active, forces[s], w, code, row)
-                nev = row_events(row[:w], prev[:w], ds, (s << 32) + t0, flags, ev_at, ev_val, nev)
-                if nev < 0:
-                    return -1
-                for jj in range(w):        # per point, not a reduction: vectorised
-                    peak[jj] = max(peak[jj], abs(row[jj]))
-                prev, row = row, prev
+            for jj in range(w):        # per point, not a reduction: vectorised
+                peak[jj] = max(peak[jj], abs(row[jj]))
+            prev, row = row, prev
         for jj in range(w):
             last_row[t0 + jj] = prev[jj]
             top = max(top, peak[jj])
@@ -128,37 +135,71 @@ def superposed_reversals(unit, forces, code, channels, c0, c1, prev_row, dirn, d
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
-def _plane_signed_rows(ut, forces, channels, w, t0, prev, row, ds, peak, flags, ev_at, ev_val, nev):
+def _plane_signed_rows(ut, forces, channels, w, t0, prev, ds, ev_at, ev_val, nev):
     """The rows of a plane-stress tile under signed von Mises (``start_tile``'s ``ut``: rows of
-    sxx, syy, txy per channel), each in one branch-free loop over the points that superposes
-    (``channel_sum``, the forces as a tuple), measures (``_plane_signed_von_mises``), decides
-    the reversal (``reversal``) and keeps the peak: the operations of ``tile_measure`` and
-    ``row_events``, so the same bits, but the sums and the row never leave the registers.
-    The few points outside the fast form's range (NaN there, no event) are measured by the
-    careful route afterwards, as ``tile_measure`` does, and tested again. ``prev`` and ``row``
-    swap after each row (the last row ends in ``prev`` when the rows are even in number, in
-    ``row`` when odd). Returns the event count, or -1 if a stress is NaN or infinite."""
+    sxx, syy, txy per channel) and their events; ``prev[:w]`` holds the row before them on
+    entry and their last row on return. Returns (event count, largest |stress| of the rows),
+    the count -1 if a stress is NaN or infinite.
+
+    PLANE_CHUNK_ROWS rows at a time, each in one branch-free loop over the points that
+    superposes (``channel_sum``, the forces as a tuple), measures (``_plane_signed_von_mises``)
+    and decides the reversal (``reversal``) into the chunk's rows and flags: the operations of
+    ``tile_measure`` and ``row_events``, so the same bits, but the sums never leave the
+    registers. The few points outside the fast form's range (NaN there, no event) are measured
+    by the careful route after their row's loop, as ``tile_measure`` does, and tested again.
+    Then the chunk's events are listed row by row (``list_events``).
+
+    The largest |stress| is not tracked per sample: it is the largest magnitude among the first
+    row, the last row and the events' values from the second row on (each an exact stress of
+    these rows). Let a point's maximum M be reached last at a row that is neither the first nor
+    the last: the next row is lower. Unless the direction there is falling, that fall is an
+    event whose value is M. If it is falling, nothing has risen since the last event, a fall;
+    had that event's value been in these rows it would exceed M, so none of the rows up to M
+    rises and the first row is M. Likewise the minimum.
+    """
     nc = len(channels)
-    for s in range(forces.shape[0]):
-        f = to_fixed_tuple(forces[s], len(channels))
-        bad = np.uint8(0)
-        for jj in range(w):            # branch-free: vectorised
-            x = _plane_signed_von_mises(channel_sum(ut, 0, f, jj), channel_sum(ut, nc, f, jj),
-                                        channel_sum(ut, 2 * nc, f, jj))
-            flags[jj], ds[jj] = reversal(x, prev[jj], ds[jj])
-            bad |= np.uint8(x != x)
-            row[jj] = x
-            a = abs(x)
-            peak[jj] = a if a > peak[jj] else peak[jj]
-        for jj in range(w if bad else 0):
-            if row[jj] != row[jj]:
-                x = _scaled_measure(SIGNED_VON_MISES, channel_sum(ut, 0, f, jj), channel_sum(ut, nc, f, jj), 0.0,
-                                    channel_sum(ut, 2 * nc, f, jj), 0.0, 0.0)
-                if (x - x) != 0.0:
-                    return -1
-                flags[jj], ds[jj] = reversal(x, prev[jj], ds[jj])
-                row[jj] = x
-                peak[jj] = max(peak[jj], abs(x))
-        nev = list_events(flags, w, prev, (s << 32) + t0, ev_at, ev_val, nev)
-        prev, row = row, prev
-    return nev
+    n = forces.shape[0]
+    cap = ev_at.size
+    top = 0.0
+    if n == 0:
+        return nev, top
+    # the chunk's rows after prev, and their flags (0 past w): allocated here, a few hundred ns per
+    # tile, so that the compiler knows them apart from the arguments and the loop needs no checks
+    chunk = np.empty((PLANE_CHUNK_ROWS + 1, w))
+    marks = np.zeros((PLANE_CHUNK_ROWS, -(-w // 64) * 64), dtype=np.uint8)
+    chunk[0, :] = prev[:w]
+    after_first = -1
+    for s0 in range(0, n, PLANE_CHUNK_ROWS):
+        rows = min(PLANE_CHUNK_ROWS, n - s0)
+        for r in range(rows):
+            f = to_fixed_tuple(forces[s0 + r], len(channels))
+            bad = np.uint8(0)
+            for jj in range(w):            # branch-free: vectorised (2-D indexing: a row view is not)
+                x = _plane_signed_von_mises(channel_sum(ut, 0, f, jj), channel_sum(ut, nc, f, jj),
+                                            channel_sum(ut, 2 * nc, f, jj))
+                marks[r, jj], ds[jj] = reversal(x, chunk[r, jj], ds[jj])
+                bad |= np.uint8(x != x)
+                chunk[r + 1, jj] = x
+            for jj in range(w if bad else 0):
+                if chunk[r + 1, jj] != chunk[r + 1, jj]:
+                    x = _scaled_measure(SIGNED_VON_MISES, channel_sum(ut, 0, f, jj), channel_sum(ut, nc, f, jj), 0.0,
+                                        channel_sum(ut, 2 * nc, f, jj), 0.0, 0.0)
+                    if (x - x) != 0.0:
+                        return -1, top
+                    marks[r, jj], ds[jj] = reversal(x, chunk[r, jj], ds[jj])
+                    chunk[r + 1, jj] = x
+        if s0 == 0:
+            for jj in range(w):
+                top = max(top, abs(chunk[1, jj]))
+        for r in range(rows):
+            nev = list_events(marks[r], w, chunk[r], ((s0 + r) << 32) + t0, ev_at, ev_val, nev)
+            if s0 + r == 0:
+                after_first = nev
+        for jj in range(w):
+            chunk[0, jj] = chunk[rows, jj]
+    for k in range(after_first, min(nev, cap)):
+        top = max(top, abs(ev_val[k]))
+    for jj in range(w):
+        prev[jj] = chunk[0, jj]
+        top = max(top, abs(chunk[0, jj]))
+    return nev, top

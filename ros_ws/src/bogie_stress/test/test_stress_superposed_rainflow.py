@@ -150,3 +150,26 @@ def test_fused_points_outside_the_fast_range_and_any_channel_count_count_as_form
     reference = counted(table, f, "signed_von_mises", [0, 300], model, 1, fused=False)
     assert reference.cycles_counted[7] == 0 and reference.cycles_counted[[130, 140]].min() > 0
     assert_same(counted(table, f, "signed_von_mises", [0, 100, 101, 300], model, 1, fused=True), reference)
+
+
+def test_fused_largest_stress_of_each_block_is_the_formed_blocks(frame_points, damaging_sn):
+    """The largest |stress| a fused scan reports (what the monitor's plausibility rule reads; the
+    plane-stress loop takes it from the first row, the last row and the events) equals that of
+    the formed block, bit for bit, for blocks of 1 to 700 rows, a tile's point that never
+    reverses and one that only falls."""
+    model = build_model(sn_values(damaging_sn))
+    f = forces(1400, seed=13)
+    f[:, 0] = np.linspace(0.0, 1e5, 1400)       # a channel that only rises
+    rng = np.random.default_rng(13)
+    for cuts in ([0, 700, 1400], [0, 1, 2, 3, *sorted(rng.choice(np.arange(4, 1400), 20, replace=False)), 1400]):
+        peaks = {}
+        for fused in (False, True):
+            counter = StreamingRainflow(frame_points.n_points, model=model)
+            peaks[fused] = []
+            for r0, r1 in zip(cuts[:-1], cuts[1:]):
+                stress = SuperposedStress(frame_points, f[r0:r1], "signed_von_mises") if fused else \
+                    frame_points.superpose(f[r0:r1], "signed_von_mises")
+                (counter.push_source if fused else counter.push)(stress, peaks[fused].append)
+        assert peaks[True] == peaks[False]
+        assert peaks[False] == [np.abs(frame_points.superpose(f[r0:r1], "signed_von_mises")).max()
+                                for r0, r1 in zip(cuts[:-1], cuts[1:])]
