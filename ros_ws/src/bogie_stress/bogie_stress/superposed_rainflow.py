@@ -121,11 +121,9 @@ def superposed_reversals(unit, forces, code, channels, c0, c1, prev_row, dirn, d
             peak[jj] = 0.0
         for s in range(n):
             tile_measure(tile, n_active, forces[s], w, code, row)
-            nev = row_events(row[:w], prev[:w], ds, (s << 32) + t0, flags, ev_at, ev_val, nev)
+            nev = row_events(row[:w], prev[:w], ds, (s << 32) + t0, flags, ev_at, ev_val, nev, peak)
             if nev < 0:
                 return -1
-            for jj in range(w):        # per point, not a reduction: vectorised
-                peak[jj] = max(peak[jj], abs(row[jj]))
             prev, row = row, prev
         for jj in range(w):
             last_row[t0 + jj] = prev[jj]
