@@ -1,8 +1,9 @@
 """Benchmark: end-to-end latency and speed of the monitoring graph, in one process and with
 every node in its own process (issues 7 and 17, "Benchmark").
 
-Workload: six suspension forces at 10 kHz (the simulator's own rate) in blocks of 100
-samples (10 ms of forces per block, 100 blocks/s) through stress (1,000 hotspots of the
+Workload: six suspension forces at 10 kHz (the simulator's own rate) in blocks of 200
+samples (20 ms of forces per block, 50 blocks/s; ``--block-size``: blocks of 100 were the
+default before the per-block overhead was cut, issue 17) through stress (1,000 hotspots of the
 built-in frame model, signed von Mises) and fatigue (the default scenario's fatigue model).
 The forces are the project's own vehicle-track model (Table 8.2 vehicle, FRA class 4 random
 track, 80 km/h, left rail copied to the right as the dynamics node does), simulated once,
@@ -13,7 +14,9 @@ depends on the number of points, not on which points they are). The kernels use 
 they are given (``threads`` 0), and the graph as many cores as the configuration row says
 (CPU affinity of the benchmark and its processes).
 
-Latency = wall-clock time from the moment a force block is published to the moment the first
+Latency = wall-clock time from the moment a force block is published (the replay publishes a
+block when its first sample is due, so a block's own length, the time a sensor takes to fill
+it, is not in it) to the moment the first
 FatigueState whose ``last_sequence`` covers it arrives at an observer node subscribed to
 /bogie/fatigue_state. In one process the replay node's publisher is wrapped to time-stamp
 each block (and the time to the fatigue monitor having accepted it is reported too); across
@@ -24,9 +27,9 @@ because nothing is rejected or lost (checked: every run must end with a state co
 last block, no gaps, no rejections, and every block after the warm-up accepted; should the
 stress node miss a block, its numbering would lag and the latency would come out larger,
 never smaller). The fatigue node publishes its state right after an accepted block, at most
-``publish_rate_hz`` times a second (``--state-rate-hz``, default 100: live, every block of
-10 ms gets its own state; as fast as possible, a state costs the fatigue node about as much
-as a block, so the rate bounds that work). The first
+``publish_rate_hz`` times a second (``--state-rate-hz``, default one per block of forces,
+50 at blocks of 200: live, every block gets its own state; as fast as possible, a state
+costs the fatigue node about as much as a block's counting, so the rate bounds that work). The first
 ``WARMUP_S`` of each live run (numba cache load, DDS discovery) are not counted.
 
 Configurations
@@ -62,11 +65,11 @@ jobs): figures are noisy; the load average is printed.
 
     python bench/bench_graph.py            # 30 s live per configuration, 60 s of forces AFAP
     python bench/bench_graph.py --quick    # 10 s live, 20 s of forces AFAP
-    python bench/bench_graph.py --quick --sample-rate-hz 1000   # the former workload: 1 kHz, 100 per block
-    python bench/bench_graph.py --quick --block-size 250 --skip-processes   # longer blocks
+    python bench/bench_graph.py --quick --sample-rate-hz 1000 --block-size 100   # issue 7's workload: 1 kHz
+    python bench/bench_graph.py --quick --block-size 100 --skip-processes   # shorter blocks
     python bench/bench_graph.py --work-only    # only "Work per block" (each node's callback, no DDS)
     python bench/bench_graph.py --hop          # only one hop of stress blocks between two processes, both transports
-    python bench/bench_graph.py --quick --executors events --skip-in-process --block-size 250   # across processes
+    python bench/bench_graph.py --quick --executors events --skip-in-process --block-size 500   # across processes
 """
 from __future__ import annotations
 
@@ -90,7 +93,7 @@ REPO = Path(__file__).resolve().parents[1]
 CACHE_DIR = REPO / "build" / "bench"
 SIMULATED_RATE_HZ = 10000.0   # the simulator's own rate (dt = 1e-4 s)
 SAMPLE_RATE_HZ = SIMULATED_RATE_HZ   # of the replayed forces (--sample-rate-hz)
-BLOCK_SIZE = 100
+BLOCK_SIZE = 200
 HOTSPOTS = 1000
 SIMULATED_S = 20.0          # force history simulated once; longer logs repeat it
 WARMUP_S = 2.0              # blocks of the first WARMUP_S of a live run are not counted
@@ -803,9 +806,9 @@ def main(argv=None) -> int:
     parser.add_argument("--quick", action="store_true", help="10 s live runs, 20 s of forces as fast as possible")
     parser.add_argument("--live-s", type=float, help="force time of each live run [s]")
     parser.add_argument("--afap-s", type=float, help="force time of each as-fast-as-possible run [s]")
-    parser.add_argument("--state-rate-hz", type=float, default=100.0,
-                        help="fatigue_node publish_rate_hz (at most this many states a second; default 100: every "
-                             "live block of 10 ms gets its own state)")
+    parser.add_argument("--state-rate-hz", type=float,
+                        help="fatigue_node publish_rate_hz (at most this many states a second; default: one per "
+                             "block of forces, so that every live block gets its own state)")
     parser.add_argument("--measure", default="signed_von_mises",
                         help="stress_node measure (default: the default scenario's signed_von_mises)")
     parser.add_argument("--skip-processes", action="store_true", help="only the in-process runs")
@@ -831,6 +834,8 @@ def main(argv=None) -> int:
     SAMPLE_RATE_HZ = args.sample_rate_hz
     BLOCK_SIZE = args.block_size
     WARMUP_BLOCKS = int(WARMUP_S * SAMPLE_RATE_HZ / BLOCK_SIZE)
+    if args.state_rate_hz is None:
+        args.state_rate_hz = SAMPLE_RATE_HZ / BLOCK_SIZE
     live_s = args.live_s or (10.0 if args.quick else 30.0)
     afap_s = args.afap_s or (20.0 if args.quick else 60.0)
     cores = len(os.sched_getaffinity(0))
