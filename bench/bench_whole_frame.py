@@ -35,11 +35,18 @@ up to 1.4x between runs).
 
     python bench/bench_whole_frame.py              # 5 s of each force set, 3 repeats (a few minutes)
     python bench/bench_whole_frame.py --quick      # 1 s of the track forces, 1 repeat
+    python bench/bench_whole_frame.py --quick --before c0fbacb   # also the fused path at that commit, in turns
+
+``--before COMMIT`` also times the fused path of bogie_stress as it was at COMMIT
+(``code_at.package_at``, imported beside today's), in the same turns, and prints today's
+against it and whether the two count the same bits.
 """
 from __future__ import annotations
 
 import argparse
+import importlib
 import os
+import subprocess
 import resource
 import time
 
@@ -54,6 +61,7 @@ from bogie_fatigue.monitor import Hotspots
 from bogie_stress import UnitStressTable
 from bogie_stress.pytest_plugin import DAMAGING_SN
 from bogie_stress.superposed_rainflow import SuperposedStress
+from code_at import package_at
 
 DT_S = 1e-3
 BLOCK = 100
@@ -101,20 +109,23 @@ class TimedRainflow(StreamingRainflow):
         return timed(self.cpu_s, "count", super()._count, *args)
 
 
-class TimedSource(SuperposedStress):
-    """A SuperposedStress whose scans add their CPU time to ``cpu_s["scan"]``."""
+def timed_source(source_class):
+    """A subclass of the stress source ``source_class`` (a SuperposedStress, today's or a
+    commit's) whose scans add their CPU time to ``cpu_s["scan"]``."""
+    class TimedSource(source_class):
+        def __init__(self, cpu_s, *args, **kwargs):
+            super().__init__(*args, **kwargs)
+            self.cpu_s = cpu_s
 
-    def __init__(self, cpu_s, *args, **kwargs):
-        super().__init__(*args, **kwargs)
-        self.cpu_s = cpu_s
-
-    def scan(self, *args):
-        return timed(self.cpu_s, "scan", super().scan, *args)
+        def scan(self, *args):
+            return timed(self.cpu_s, "scan", super().scan, *args)
+    return TimedSource
 
 
-def count(table, forces, fused: bool, dtype=np.float64):
+def count(table, forces, fused, dtype=np.float64):
     """(wall s, CPU s, monitor, CPU s of the superposition alone) of every block of ``forces``
-    through the monitor on one thread (the counter a :class:`TimedRainflow`)."""
+    through the monitor on one thread (the counter a :class:`TimedRainflow`); ``fused``: a
+    :func:`timed_source` class (the fused path), or None (formed)."""
     monitor = build_monitor({"material.sut_pa": 490e6, "material.sy_pa": 260e6,
                              **{f"sn.{k}": v for k, v in DAMAGING_SN.items()}, "threads": 1})
     monitor.stream = TimedRainflow(table.n_points, model=monitor.model, max_residue=monitor.max_residue, threads=1)
@@ -124,7 +135,7 @@ def count(table, forces, fused: bool, dtype=np.float64):
         part = forces[r0:r0 + BLOCK]
         t0, c0 = time.perf_counter(), time.process_time()
         if fused:
-            stress = TimedSource(monitor.stream.cpu_s, table, part, MEASURE, threads=1)
+            stress = fused(monitor.stream.cpu_s, table, part, MEASURE, threads=1)
         else:
             stress = table.superpose(part, MEASURE, threads=1)
             stress = stress if dtype == np.float64 else stress.astype(dtype)
@@ -135,6 +146,12 @@ def count(table, forces, fused: bool, dtype=np.float64):
     return wall, cpu, monitor, superposing
 
 
+def same_counts(a, b) -> bool:
+    """Whether two counters' damage, damage with residue, cycles and max range are the same bits."""
+    return all(np.array_equal(getattr(a, k), getattr(b, k))
+               for k in ("damage", "damage_with_residue", "cycles_counted", "max_range"))
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--quick", action="store_true", help="1 s of the track forces, 1 repeat")
@@ -142,7 +159,16 @@ def main() -> None:
     parser.add_argument("--repeat", type=int, help="timings per path, the best kept (default 3; --quick 1)")
     parser.add_argument("--forces", choices=("track", "fleet", "both"), help="force sets (default both; --quick track)")
     parser.add_argument("--table", help="unit-stress table (npz; default: the built-in frame's, built if needed)")
+    parser.add_argument("--before", metavar="COMMIT", help="also time the fused path of bogie_stress at COMMIT")
     args = parser.parse_args()
+    paths = {"formed (superpose, then push)": None, "fused (push_source)": timed_source(SuperposedStress)}
+    if args.before:
+        try:
+            before = package_at(args.before, "ros_ws/src/bogie_stress", "bogie_stress")
+            paths[f"fused at {args.before}"] = timed_source(
+                importlib.import_module(f"{before.__name__}.superposed_rainflow").SuperposedStress)
+        except (OSError, subprocess.CalledProcessError) as exc:
+            print(f"--before {args.before}: git archive failed ({exc}); not timed")
     seconds = args.seconds or (1.0 if args.quick else 5.0)
     repeat = args.repeat or (1 if args.quick else 3)
     sets = {"both": ("track", "fleet"), "track": ("track",), "fleet": ("fleet",)}[args.forces or
@@ -155,35 +181,40 @@ def main() -> None:
     for name in sets:
         forces = track_forces(n) if name == "track" else synthetic.forces(n, DT_S, seed=0)
         best = {}
-        for fused in (False, True):          # untimed: a cold numba cache compiles here
-            count(table, forces[:2 * BLOCK], fused)
+        for path in paths.values():          # untimed: a cold numba cache compiles here
+            count(table, forces[:2 * BLOCK], path)
         for _ in range(repeat):
-            for fused in (False, True):      # in turns: a change of load hits both
-                wall, cpu, monitor, superposing = count(table, forces, fused)
-                if fused not in best or wall < best[fused][0]:
-                    best[fused] = (wall, cpu, monitor, superposing)
-        rate = {fused: table.n_points * n / best[fused][0] for fused in best}
-        cpu_rate = {fused: table.n_points * n / best[fused][1] for fused in best}
-        formed, fused = best[False][2].stream, best[True][2].stream
+            for name_, path in paths.items():      # in turns: a change of load hits every path
+                wall, cpu, monitor, superposing = count(table, forces, path)
+                if name_ not in best or wall < best[name_][0]:
+                    best[name_] = (wall, cpu, monitor, superposing)
+        rate = {k: table.n_points * n / best[k][0] for k in best}
+        cpu_rate = {k: table.n_points * n / best[k][1] for k in best}
+        formed_key, fused_key, *before_key = paths
+        formed, fused = best[formed_key][2].stream, best[fused_key][2].stream
         events = formed.cycles_counted.sum()
-        same = all(np.array_equal(getattr(formed, k), getattr(fused, k))
-                   for k in ("damage", "damage_with_residue", "cycles_counted", "max_range"))
         print(f"\n{name} forces: {events / table.n_points:.0f} closed cycles per point; {load()}")
-        for key, label in ((False, "formed (superpose, then push)"), (True, "fused (push_source)        ")):
-            print(f"  {label} {rate[key]:.3g} point-samples/s per core (CPU time {cpu_rate[key]:.3g})")
-        print(f"  fused / formed {rate[True] / rate[False]:.2f}x (CPU time {cpu_rate[True] / cpu_rate[False]:.2f}x)   "
-              f"fused {'met' if cpu_rate[True] >= TARGET else 'NOT met'} "
+        for key in paths:
+            print(f"  {key:<30} {rate[key]:.3g} point-samples/s per core (CPU time {cpu_rate[key]:.3g})")
+        print(f"  fused / formed {rate[fused_key] / rate[formed_key]:.2f}x (CPU time "
+              f"{cpu_rate[fused_key] / cpu_rate[formed_key]:.2f}x)   "
+              f"fused {'met' if cpu_rate[fused_key] >= TARGET else 'NOT met'} "
               f"(target >= {TARGET:g} point-samples/s per core, CPU time)")
+        for key in before_key:
+            scans = [best[k][2].stream.cpu_s["scan"] for k in (key, fused_key)]
+            counts = "bit-identical" if same_counts(best[key][2].stream, fused) else "DIFFER"
+            print(f"  fused now / {key}: {cpu_rate[fused_key] / cpu_rate[key]:.2f}x CPU time, the scan alone "
+                  f"{scans[0] / scans[1]:.2f}x; counts {counts}")
         ns = 1e9 / (table.n_points * n)
-        scan_s, count_s = (best[True][2].stream.cpu_s[k] for k in ("scan", "count"))
+        scan_s, count_s = (fused.cpu_s[k] for k in ("scan", "count"))
         print(f"  CPU ns per point-sample (1e8 point-samples/s is 10): fused scan (superposition, measure and "
               f"reversal scan in one pass) {scan_s * ns:.2f}, counting loop and damage {count_s * ns:.2f}, the rest "
-              f"{(best[True][1] - scan_s - count_s) * ns:.2f}; the formed path's superposition and measure alone "
-              f"{best[False][3] * ns:.2f} (it also stores the block)")
+              f"{(best[fused_key][1] - scan_s - count_s) * ns:.2f}; the formed path's superposition and measure alone "
+              f"{best[formed_key][3] * ns:.2f} (it also stores the block)")
         print(f"  damage, damage with residue, cycles, max range of the two paths: "
-              f"{'bit-identical' if same else 'DIFFER'}")
-        rounded = count(table, forces[:min(n, 1000)], fused=False, dtype=np.float32)[2]
-        exact = count(table, forces[:min(n, 1000)], fused=False)[2]
+              f"{'bit-identical' if same_counts(formed, fused) else 'DIFFER'}")
+        rounded = count(table, forces[:min(n, 1000)], None, dtype=np.float32)[2]
+        exact = count(table, forces[:min(n, 1000)], None)[2]
         a, b = exact.stream.damage_with_residue, rounded.stream.damage_with_residue
         print(f"  stress rounded to float32 (not used): damage moves by up to {np.max(np.abs(b - a) / a):.1e} "
               f"relative over the first {min(n, 1000) * DT_S:g} s")
