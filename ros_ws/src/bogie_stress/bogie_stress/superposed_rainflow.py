@@ -61,13 +61,16 @@ class SuperposedStress:
                                     c0, c1, prev_row, dirn, dscr, ev_at, ev_val, last_row, abs_max)
 
 
-#: Points per tile of the plane-stress signed von Mises loop: the tile's unit tensors (3 components
-#: x 6 channels x 128 points x 8 bytes, 18 kB) stay in L1 (32 kB) while the samples go by.
-PLANE_TILE_POINTS = 128
+#: Points per tile of the plane-stress signed von Mises loop. What a tile costs besides its loops
+#: (its set-up per block, each row's loop set-up) falls with its width, while its unit tensors (3
+#: components x 6 channels x 256 points x 8 bytes, 37 kB) and rows stay in L1 and L2 as the
+#: samples go by. Scan per point-sample against 128 points (interleaved, load 4-6): 64 points
+#: 0.94x, 256 1.02-1.09x, 512 1.06-1.10x.
+PLANE_TILE_POINTS = 256
 #: Rows of a plane-stress tile computed before their events are listed (``_plane_signed_rows``):
 #: the listing reads the rows' flags well after the loop stored them (a load of flags still in
 #: the store buffer waits for them: read straight after their row, that wait was most of the
-#: listing's cost), and the chunk's stresses (17 rows x 1 kB) stay in L1 beside the tensors.
+#: listing's cost); at 128 points, 8 and 32 rows measured alike.
 PLANE_CHUNK_ROWS = 16
 
 

@@ -36,7 +36,7 @@ def table_of(tensors, element_type):
 @pytest.fixture(scope="module")
 def frame_points():
     """Plane-stress shell points (sxx, syy, txy; szz = tyz = tzx = 0, as every point of the
-    built-in frame), 300 of them: more than two tiles of the kernel."""
+    built-in frame), 300 of them: a full tile of the kernel and a part of one."""
     tensors = np.random.default_rng(3).normal(0, 2e6, (6, 300, 6))
     tensors[:, :, [2, 4, 5]] = 0.0
     return table_of(tensors, "CQUAD4")
