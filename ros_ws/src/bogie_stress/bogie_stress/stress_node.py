@@ -46,7 +46,7 @@ from rclpy.node import Node
 
 from .force_blocks import MAX_ABS_FORCE_N
 from .force_stage import ForceBlockRejected, ForceStage
-from .stress_envelope import BlockEnvelope
+from .stress_envelope import BlockEnvelope, warm_up as warm_up_envelope
 from .superposition import MEASURES
 from .unit_stress_table import UnitStressTable
 
@@ -99,6 +99,8 @@ class StressNode(Node):
         warm_s = self.stage.warm_up()
         self._stress_pub = self.create_publisher(StressBlock, topics.STRESS, BLOCK_QOS)
         self._envelope = BlockEnvelope(p["envelope_rate_hz"]) if p["envelope_rate_hz"] > 0 else None
+        if self._envelope is not None:
+            warm_s += warm_up_envelope()
         self._envelope_pub = None if self._envelope is None else self.create_publisher(
             StressEnvelope, topics.STRESS_ENVELOPE, BLOCK_QOS)
         self._envelope_sequence = 0
