@@ -131,11 +131,15 @@ class Busy(Node):
         self.create_timer(0.05, self.work)
 
     def work(self):
+        # busy until 0.5 s after the SIGINT was sent (not for a fixed time: a loaded machine
+        # can starve the sending thread past a fixed busy period)
         self.started += 1
+        sent = threading.Event()
         if self.started == 1:
-            threading.Timer(0.5, os.kill, (os.getpid(), signal.SIGINT)).start()
+            threading.Timer(0.2, lambda: (os.kill(os.getpid(), signal.SIGINT), sent.set())).start()
+        sent.wait(30.0)
         t0 = time.monotonic()
-        while time.monotonic() - t0 < 1.5:
+        while time.monotonic() - t0 < 0.5:
             pass
         self.returned += 1
 
