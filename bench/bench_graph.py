@@ -59,7 +59,9 @@ together (this one included, from the first publication to the end; per process 
 processes): wall time on a shared machine is stretched by the other jobs, CPU time much less,
 so the A/B ratios of a loaded run are read there.
 
-Every run has its own ROS domain id. A configuration that fails (stalls, misses blocks) is
+Every run has its own ROS domain id, which no other process of the machine holds
+(``bogie_common.testing.next_domain_id``: another benchmark or test suite running at the same
+time never shares it). A configuration that fails (stalls, misses blocks) is
 a row saying so, and the benchmark goes on. The machine is shared (2 cores, other engineers'
 jobs): figures are noisy; the load average is printed.
 
@@ -89,6 +91,8 @@ from typing import Callable
 import numpy as np
 import yaml
 
+from bogie_common.testing import next_domain_id
+
 REPO = Path(__file__).resolve().parents[1]
 CACHE_DIR = REPO / "build" / "bench"
 SIMULATED_RATE_HZ = 10000.0   # the simulator's own rate (dt = 1e-4 s)
@@ -103,14 +107,6 @@ DASHBOARD_PERIOD_S = 0.05   # /state.json asked this often during the as-fast-as
 UNTUNED = "DDS + malloc defaults"   # rows of node processes without node_environment's settings
 CHANNELS = ("primary_front_left", "primary_rear_left", "secondary_left",
             "primary_front_right", "primary_rear_right", "secondary_right")
-_domain = 150 + os.getpid() % 40
-
-
-def next_domain_id() -> int:
-    """A fresh ROS domain id per run (150..232), so runs never see each other's traffic."""
-    global _domain
-    _domain = 150 + (_domain - 150 + 1) % 83
-    return _domain
 
 
 # ------------------------------------------------------------------------------- inputs
