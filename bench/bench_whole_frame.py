@@ -27,7 +27,8 @@ machine may be shared), the fused / formed ratio, the target (>= 1e8 point-sampl
 core, in CPU time) met or NOT met, the phases in CPU ns per point-sample (the fused scan,
 the counting loop and damage, the formed path's superposition alone), whether the two
 paths' damage, cycles and max range are bit-identical, how far the damage moves if the
-stress were rounded to float32 (a measured reason not to), and the memory: the counter's
+stress were rounded to float32 (a measured reason not to) and whether any of the 100 most
+damaged points changes rank then, and the memory: the counter's
 state and scratch, the formed block, the process's peak RSS.
 Force generation is not timed, nor a first short run of each path (compilation). Each
 path is timed ``--repeat`` times; the best is kept (per-core speed on a shared VM swings by
@@ -216,8 +217,10 @@ def main() -> None:
         rounded = count(table, forces[:min(n, 1000)], None, dtype=np.float32)[2]
         exact = count(table, forces[:min(n, 1000)], None)[2]
         a, b = exact.stream.damage_with_residue, rounded.stream.damage_with_residue
+        top_a, top_b = np.argsort(-a, kind="stable")[:100], np.argsort(-b, kind="stable")[:100]
+        moved = int(np.count_nonzero(top_a != top_b))
         print(f"  stress rounded to float32 (not used): damage moves by up to {np.max(np.abs(b - a) / a):.1e} "
-              f"relative over the first {min(n, 1000) * DT_S:g} s")
+              f"relative over the first {min(n, 1000) * DT_S:g} s; {moved} of the 100 most damaged points change rank")
         print(f"  memory: counter state {fused.memory_bytes() / 1e6:.0f} MB, scratch "
               f"{fused.scratch_bytes() / 1e6:.0f} MB; a formed block {BLOCK * table.n_points * 8 / 1e6:.0f} MB "
               f"(float64), not made by the fused path; "
