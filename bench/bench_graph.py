@@ -1,8 +1,8 @@
 """Benchmark: end-to-end latency and speed of the monitoring graph, in one process and with
 every node in its own process (issues 7 and 17, "Benchmark").
 
-Workload: six suspension forces at 10 kHz (the simulator's own rate) in blocks of 200
-samples (20 ms of forces per block, 50 blocks/s; ``--block-size``: blocks of 100 were the
+Workload: six suspension forces at 10 kHz (the simulator's own rate) in blocks of 150
+samples (15 ms of forces per block, 67 blocks/s; ``--block-size``: blocks of 100 were the
 default before the per-block overhead was cut, issue 17) through stress (1,000 hotspots of the
 built-in frame model, signed von Mises) and fatigue (the default scenario's fatigue model).
 The forces are the project's own vehicle-track model (Table 8.2 vehicle, FRA class 4 random
@@ -28,7 +28,7 @@ last block, no gaps, no rejections, and every block after the warm-up accepted; 
 stress node miss a block, its numbering would lag and the latency would come out larger,
 never smaller). The fatigue node publishes its state right after an accepted block, at most
 ``publish_rate_hz`` times a second (``--state-rate-hz``, default one per block of forces,
-50 at blocks of 200: live, every block gets its own state; as fast as possible, a state
+67 at blocks of 150: live, every block gets its own state; as fast as possible, a state
 costs the fatigue node about as much as a block's counting, so the rate bounds that work). The first
 ``WARMUP_S`` of each live run (numba cache load, DDS discovery) are not counted.
 
@@ -97,7 +97,7 @@ REPO = Path(__file__).resolve().parents[1]
 CACHE_DIR = REPO / "build" / "bench"
 SIMULATED_RATE_HZ = 10000.0   # the simulator's own rate (dt = 1e-4 s)
 SAMPLE_RATE_HZ = SIMULATED_RATE_HZ   # of the replayed forces (--sample-rate-hz)
-BLOCK_SIZE = 200
+BLOCK_SIZE = 150
 HOTSPOTS = 1000
 SIMULATED_S = 20.0          # force history simulated once; longer logs repeat it
 WARMUP_S = 2.0              # blocks of the first WARMUP_S of a live run are not counted
