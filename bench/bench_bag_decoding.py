@@ -6,7 +6,8 @@ iterated to the end: every force block decoded to a message with its arrays as n
 
 Bags: the synthetic fleet's (``--bags`` bags of ``--seconds`` s of the six suspension forces
 at 1 kHz in blocks of 100, as ``bench_fleet.py`` writes them: 5 kB messages, ~150 to a
-chunk), a 10 kHz bag in blocks of 1,000 (48 kB messages, as the demo's dynamics node
+chunk), the same bags with a chunk closed each second as the live recorder closes them
+(``chunk_max_age_s`` 1.0: 10 blocks, 51 kB a chunk), a 10 kHz bag in blocks of 1,000 (48 kB messages, as the demo's dynamics node
 publishes them) and, when it is there, the demo's own recording ``--demo-bag`` (every topic
 interleaved in its chunks: forces, contact forces, fatigue states, diagnostics).
 
@@ -277,10 +278,18 @@ def main() -> None:
             synthetic.write_bag(bag, synthetic.forces(n, 1e-3, seed=k), 1e-3, block_size=100,
                                 start_ns=T0_NS + k * 3600 * 10 ** 9, identity={"vehicle": "V1", "bogie": "leading"})
             fleet.append(str(bag))
+        live = []
+        for k in range(args.bags):
+            bag = root / f"live_{k:03d}"
+            synthetic.write_bag(bag, synthetic.forces(n, 1e-3, seed=k), 1e-3, block_size=100,
+                                start_ns=T0_NS + k * 3600 * 10 ** 9, identity={"vehicle": "V1", "bogie": "leading"},
+                                chunk_max_age_s=1.0)
+            live.append(str(bag))
         ten_khz = root / "ten_khz"
         synthetic.write_bag(ten_khz, synthetic.forces(int(round(args.ten_khz_seconds / 1e-4)), 1e-4, seed=99), 1e-4,
                             block_size=1000, start_ns=T0_NS)
         sets = [("synthetic fleet", "synthetic fleet (1 kHz, blocks of 100)", fleet),
+                ("live-recorded fleet", "the same, a chunk a second (live recorder)", live),
                 ("10 kHz bag", "10 kHz bag (blocks of 1,000)", [str(ten_khz)])]
         if args.demo_bag.exists():
             sets.append((f"demo bag {args.demo_bag}", f"the demo's bag {args.demo_bag}", [str(args.demo_bag)]))

@@ -11,7 +11,10 @@ DAMAGING_SN, so equal damages are not equal zeros).  Printed side by side:
   numpy_arrays=True)``: CDR arrays as numpy views) against mcap-ros2-support's decoder,
   on one process, and the floor under it: the walk over the records alone (the chunks'
   zstd decompression and CRC); MB are the bags' file bytes, per CPU-second; best of 3
-  (``bench_bag_decoding.py`` says where the reader's time goes);
+  (``bench_bag_decoding.py`` says where the reader's time goes); of the fleet's bags
+  (chunks closed at 768 KiB), of live-recorded copies of the first bogie's bags (the same
+  forces, a chunk closed each second as the recorder's ``chunk_max_age_s`` 1.0 closes it:
+  10 blocks, 51 kB a chunk) and of the demo's bag;
 * the pipeline [x real time per core] at 50 hotspots: the serial ``bogie life`` path
   (``life_cli.read_bag`` bag by bag, one thread) and ``bogie fleet`` on 1 and 2 worker
   processes (its figure divided by the workers), and the 1 -> 2 workers speed-up; each
@@ -75,6 +78,8 @@ from bogie_stress.pytest_plugin import DAMAGING_SN
 
 DT_S = 1e-3
 BLOCK = 100
+#: The live recorder's chunk_max_age_s (bogie_recording's RecordingSettings default).
+LIVE_CHUNK_AGE_S = 1.0
 DEMO_BAG = Path("bags/random_fra4_80kmh")
 DEMO_DT_S, DEMO_BLOCK = 1e-4, 1000
 T0_NS = 1_700_000_000 * 10 ** 9
@@ -97,8 +102,10 @@ def verdict(value: float, target: float, what: str = "") -> str:
     return text
 
 
-def write_fleet(root: Path, bogies: int, bags: int, seconds: float) -> dict[str, list[Path]]:
-    """The synthetic fleet: unit -> its bags in time order."""
+def write_fleet(root: Path, bogies: int, bags: int, seconds: float,
+                chunk_max_age_s: float = 0.0) -> dict[str, list[Path]]:
+    """The synthetic fleet: unit -> its bags in time order (chunks closed by size; with
+    ``chunk_max_age_s``, also by age as the live recorder closes them)."""
     n = int(round(seconds / DT_S))
     units = {}
     for b in range(bogies):
@@ -108,10 +115,21 @@ def write_fleet(root: Path, bogies: int, bags: int, seconds: float) -> dict[str,
             path = root / f"{vehicle}_{bogie}_{k:03d}"
             synthetic.write_bag(path, synthetic.forces(n, DT_S, seed=1000 * b + k), DT_S, block_size=BLOCK,
                                 start_ns=T0_NS + k * 3600 * 10 ** 9, distance0_m=22.2 * seconds * k,
-                                identity={"vehicle": vehicle, "bogie": bogie})
+                                identity={"vehicle": vehicle, "bogie": bogie}, chunk_max_age_s=chunk_max_age_s)
             paths.append(path)
         units[f"{vehicle}/{bogie}"] = paths
     return units
+
+
+def chunk_count(bag) -> int:
+    """The chunks of a bag's files (their records, from the file's summary)."""
+    from mcap.reader import make_reader
+
+    count = 0
+    for path in bag_files(str(bag)):
+        with open(path, "rb") as stream:
+            count += len(make_reader(stream).get_summary().chunk_indexes)
+    return count
 
 
 def bag_bytes(bags) -> int:
@@ -490,8 +508,16 @@ def main() -> None:
         print(f"fleet written: {len(every_bag)} bags, {total_mb:.1f} MB, "
               f"{len(every_bag) * seconds / 3600:.2f} h of signal; demo bag: {demo_what}, {demo_mb:.1f} MB", flush=True)
 
+        live = write_fleet(root / "live", 1, n_bags, seconds, chunk_max_age_s=LIVE_CHUNK_AGE_S)
+        live_bags = [bag for bags in live.values() for bag in bags]
+        print(f"live-recorded copies of the first bogie's bags (a chunk closed each {LIVE_CHUNK_AGE_S:g} s, as the "
+              f"recorder's chunk_max_age_s: {len(live_bags)} bags, {bag_bytes(live_bags) / 1e6:.1f} MB, "
+              f"{sum(chunk_count(b) for b in live_bags) / len(live_bags):.0f} chunks a bag against "
+              f"{sum(chunk_count(b) for b in every_bag[:n_bags]) / n_bags:.0f})", flush=True)
+
         print()
         decoding_lines("synthetic fleet", every_bag, every_bag[:1])
+        decoding_lines("live-recorded bags", live_bags, live_bags[:1])
         decoding_lines("demo bag", [demo], [demo])
         signal_s = serial_lines("synthetic fleet", every_bag, config)
         serial_lines("demo bag", [demo], config)

@@ -131,11 +131,11 @@ def _read(stream, n: int) -> bytes:
 _SCRATCH = threading.local()
 
 
-def _read_chunk(stream, n: int) -> memoryview:
+def _read_chunk(stream, n: int, file_size: int) -> memoryview:
     """The next ``n`` bytes of ``stream`` (a compressed chunk, only needed until it is
     decompressed) in this thread's scratch buffer, grown as needed and reused from chunk
     to chunk and file to file (no fresh allocation per chunk)."""
-    left = os.fstat(stream.fileno()).st_size - stream.tell()
+    left = file_size - stream.tell()
     if n > left:                        # a cut file, or a damaged length: nothing to allocate
         raise _Damage(f"ends inside a record ({left} of {n} bytes)")
     scratch = getattr(_SCRATCH, "buffer", None)
@@ -150,47 +150,64 @@ def _read_chunk(stream, n: int) -> memoryview:
     return view
 
 
-def _chunk_records(body: memoryview, zstd: zstandard.ZstdDecompressor) -> memoryview:
-    """The records of a Chunk record's body, decompressed and checked against its CRC.
-
-    Chunk: message start and end time (u64, u64), uncompressed size (u64), uncompressed
-    CRC-32 (u32, 0: none), compression (string), records (u64 length + bytes); MCAP
-    specification, "Chunk (op=0x06)"."""
+def _chunk_parts(body: memoryview) -> tuple[int, int, str, memoryview]:
+    """(uncompressed size, uncompressed CRC-32 (0: none), compression, compressed records) of
+    a Chunk record's body: message start and end time (u64, u64), uncompressed size (u64),
+    CRC (u32), compression (string), records (u64 length + bytes); MCAP specification,
+    "Chunk (op=0x06)"."""
     size, crc, n = _CHUNK_HEAD.unpack_from(body, 16)
     compression = bytes(body[32:32 + n]).decode("ascii", "replace")
     (length,) = _U64.unpack_from(body, 32 + n)
     start = 40 + n
     if start + length != len(body):
         raise _Damage(f"a chunk's records take {length} bytes, its record {len(body) - start}")
-    packed = body[start:]
+    return size, crc, compression, body[start:]
+
+
+def _decompress_into(view: memoryview, crc: int, compression: str, packed: memoryview,
+                     zstd: zstandard.ZstdDecompressor) -> None:
+    """A chunk's records decompressed into ``view`` (exactly their size), checked against
+    the chunk's CRC."""
+    size = len(view)
     if compression == "zstd":
-        data = _zstd_into_pool(zstd, packed, size)
-    elif compression == "lz4":
-        data = lz4.frame.decompress(packed)
-    elif compression == "":
-        data = bytes(packed)            # a copy: the scratch buffer is reused
+        reader = zstd.stream_reader(packed)
+        got = 0
+        while got < size:
+            n = reader.readinto(view[got:])
+            if not n:
+                break
+            got += n
+        if got != size or reader.readinto(bytearray(1)):
+            raise _Damage(f"a chunk decompresses to {'more than ' if got == size else ''}{got} bytes, "
+                          f"its record says {size}")
+    elif compression in ("lz4", ""):
+        data = lz4.frame.decompress(packed) if compression else packed
+        if len(data) != size:
+            raise _Damage(f"a chunk decompresses to {len(data)} bytes, its record says {size}")
+        view[:] = data
     else:
         raise _Damage(f"a chunk compressed with {compression!r} (this reader knows zstd, lz4, none)")
-    if len(data) != size:
-        raise _Damage(f"a chunk decompresses to {len(data)} bytes, its record says {size}")
-    if crc and crc32(data) != crc:     # ISA-L's CRC-32/IEEE (zlib's polynomial), ~5x zlib's speed
+    if crc and crc32(view) != crc:     # ISA-L's CRC-32/IEEE (zlib's polynomial), ~5x zlib's speed
         raise _Damage("a chunk fails its CRC")
-    return data if isinstance(data, memoryview) else memoryview(data)
 
 
 #: Decompression buffers kept per thread for reuse, and the largest chunk kept in one (this
 #: recorder's chunks are 768 KiB; a larger chunk of another writer gets buffers of its own).
 POOL_SIZE, POOLED_BYTES = 3, 16 << 20
+#: Consecutive chunks are decompressed into one buffer until the next would take it past
+#: this size, and their records framed and decoded together (:class:`_Gather`).
+GATHER_BYTES = 1 << 20
 
 
-def _zstd_into_pool(zstd: zstandard.ZstdDecompressor, packed: memoryview, size: int) -> memoryview:
-    """A zstd chunk decompressed into a buffer of this thread's pool, as a read-only view.
+def _free_buffer(size: int) -> bytearray:
+    """A buffer of at least ``size`` bytes from this thread's pool that nothing refers to
+    any more, or a new one (kept in the pool while it has room).
 
     A fresh buffer per chunk costs its page faults (~40 % of the decompression itself for
     768 KiB chunks). A pooled buffer is reused only when nothing refers to it any more: the
     views of the messages decoded from it (their numpy arrays) export its memory, and a
     bytearray with exports refuses to change size, which is the test; a message kept by
-    its reader therefore keeps its chunk, as with a buffer of its own."""
+    its reader therefore keeps its buffer, as with a buffer of its own."""
     pool = getattr(_SCRATCH, "pool", None)
     if pool is None:
         pool = _SCRATCH.pool = []
@@ -201,25 +218,61 @@ def _zstd_into_pool(zstd: zstandard.ZstdDecompressor, packed: memoryview, size: 
             else:
                 buffer.append(0)
                 del buffer[-1]
-            break
+            return buffer
         except BufferError:         # exported: still in use
             continue
-    else:
-        buffer = bytearray(size)
-        if len(pool) < POOL_SIZE and size <= POOLED_BYTES:
-            pool.append(buffer)
-    view = memoryview(buffer)[:size]
-    reader = zstd.stream_reader(packed)
-    got = 0
-    while got < size:
-        n = reader.readinto(view[got:])
-        if not n:
-            break
-        got += n
-    if got != size or reader.readinto(bytearray(1)):
-        raise _Damage(f"a chunk decompresses to {'more than ' if got == size else ''}{got} bytes, "
-                      f"its record says {size}")
-    return view.toreadonly()
+    buffer = bytearray(size)
+    if len(pool) < POOL_SIZE and size <= POOLED_BYTES:
+        pool.append(buffer)
+    return buffer
+
+
+class _Gather:
+    """Consecutive chunks' records decompressed back to back into one pooled buffer, framed
+    and handed out together (:meth:`flush`).
+
+    A chunk's records are a sequence of whole records, so the records of consecutive chunks
+    are too; a run of one channel's messages then spans the chunks and is framed and
+    decoded as one (:func:`_frames`, ``cdr_batch``). What this saves is the Python per
+    chunk: a live recorder closes a chunk each second (``chunk_max_age_s``: ~10 force
+    blocks, 55 kB at 1 kHz), where a run per chunk cost ~115 us of framing and batch
+    decoding, a third of the chunk's decompression. A chunk is added only once it has
+    decompressed and passed its CRC, and each chunk's records must end at its end (checked
+    at the chunks' bounds), so what is handed out is whole chunks, as before."""
+
+    def __init__(self):
+        self.buffer: bytearray | None = None
+        self.capacity = self.used = 0
+        self.bounds: list[int] = []       # where each chunk after the first starts
+
+    def add(self, size: int, crc: int, compression: str, packed: memoryview, zstd) -> Iterator:
+        """Decompress a chunk of ``size`` bytes of records after the others (the gathered
+        ones handed out first when it does not fit)."""
+        if self.buffer is not None and self.used + size > self.capacity:
+            yield from self.flush()
+        if self.buffer is None:
+            self.capacity = max(size, GATHER_BYTES)
+            self.buffer = _free_buffer(self.capacity)
+        _decompress_into(memoryview(self.buffer)[self.used:self.used + size], crc, compression, packed, zstd)
+        if self.used:
+            self.bounds.append(self.used)
+        self.used += size
+
+    def flush(self) -> Iterator[tuple[memoryview, list]]:
+        """``(records, frames)`` of the chunks gathered (none: nothing), then empty; a
+        chunk whose records overrun its end raises :class:`_Damage` after the chunks before
+        it are handed out one by one."""
+        if not self.used:
+            return
+        records, bounds = memoryview(self.buffer)[:self.used].toreadonly(), self.bounds
+        self.buffer, self.used, self.bounds = None, 0, []
+        try:
+            frames = _frames(records, bounds)
+        except _Damage:
+            for a, b in zip([0, *bounds], [*bounds, len(records)]):
+                yield records[a:b], _frames(records[a:b])
+            raise
+        yield records, frames
 
 
 def iter_raw_records(path: str, strict: bool = False, chunks: bool = True) -> Iterator[tuple[int, memoryview]]:
@@ -230,7 +283,7 @@ def iter_raw_records(path: str, strict: bool = False, chunks: bool = True) -> It
 
     The walk is MCAP's record framing (opcode u8, length u64, body; MCAP specification,
     "Records"); other records (indexes, attachments, the summary section) are skipped.
-    The file is read record by record, so memory is a few chunks (:func:`_zstd_into_pool`).
+    The file is read record by record, so memory is a few chunks (:func:`_free_buffer`, :class:`_Gather`).
     A file that ends early (no footer, a cut record, a chunk failing its CRC or not
     decompressing) yields what precedes the damage, a whole chunk or nothing of it; then, with ``strict``,
     :class:`TruncatedBagError` is raised, else a :class:`RuntimeWarning` names the file.
@@ -243,43 +296,60 @@ def iter_raw_records(path: str, strict: bool = False, chunks: bool = True) -> It
 
 
 def _walk(path: str, strict: bool, chunks: bool = True) -> Iterator[tuple[memoryview, list]]:
-    """The walk of :func:`iter_raw_records` a buffer at a time: ``(buffer, frames)``, a
-    decompressed chunk (or one record's body outside chunks) and the frames of the wanted
-    records in it (:func:`_frames`), a chunk's frames all found before it is yielded (a
+    """The walk of :func:`iter_raw_records` a buffer at a time: ``(buffer, frames)``, the
+    records of consecutive decompressed chunks (:class:`_Gather`: whole chunks up to
+    :data:`GATHER_BYTES`) or one record's body outside chunks, and the frames of the wanted
+    records in it (:func:`_frames`), a buffer's frames all found before it is yielded (a
     chunk is whole or not at all)."""
     if not os.path.isfile(path):
         raise RecordingError(f"{path}: no such MCAP file")
     zstd = zstandard.ZstdDecompressor()     # one per walk: a decompressor is not thread-safe
+    gather = _Gather()
     with open(path, "rb") as stream:
         try:
-            if stream.read(MAGIC_SIZE) != _MAGIC:
-                raise _Damage("does not start with the MCAP magic")
-            while True:
-                head = stream.read(9)
-                if len(head) < 9:
-                    raise _Damage("ends before its footer" if not head else "ends inside a record header")
-                opcode, length = _RECORD_HEAD.unpack(head)
-                if opcode == _OP_CHUNK and chunks:
-                    records = _chunk_records(_read_chunk(stream, length), zstd)
-                    yield records, _frames(records)
-                elif opcode in _WANTED:
-                    yield memoryview(_read(stream, length)), [(opcode, 0, length, 1, 1)]
-                elif opcode == _OP_FOOTER:
-                    _read(stream, length)
-                    if stream.read(MAGIC_SIZE) != _MAGIC:
-                        raise _Damage("ends inside its closing magic")
-                    return
-                elif opcode == _OP_DATA_END:
-                    _read(stream, length)
-                    _check_footer(stream)   # the summary section holds nothing this walk yields
-                    return
-                else:
-                    stream.seek(length, os.SEEK_CUR)
+            yield from _walk_records(stream, chunks, zstd, gather)
         except (_Damage,) + DAMAGE_ERRORS as exc:
-            problem = f"{path}: MCAP file ends early or is damaged ({exc})"
+            damage = exc
+            try:                            # the whole chunks before the damage
+                yield from gather.flush()
+            except _Damage as earlier:
+                damage = earlier
+            problem = f"{path}: MCAP file ends early or is damaged ({damage})"
             if strict:
                 raise TruncatedBagError(problem + "; run recover() on it") from None
             warnings.warn(problem + "; read up to the last complete chunk", RuntimeWarning, stacklevel=3)
+
+
+def _walk_records(stream, chunks: bool, zstd: zstandard.ZstdDecompressor,
+                  gather: _Gather) -> Iterator[tuple[memoryview, list]]:
+    """:func:`_walk` over an open file; raises at the first damage (the chunks gathered
+    before it are left in ``gather``)."""
+    file_size = os.fstat(stream.fileno()).st_size
+    if stream.read(MAGIC_SIZE) != _MAGIC:
+        raise _Damage("does not start with the MCAP magic")
+    while True:
+        head = stream.read(9)
+        if len(head) < 9:
+            raise _Damage("ends before its footer" if not head else "ends inside a record header")
+        opcode, length = _RECORD_HEAD.unpack(head)
+        if opcode == _OP_CHUNK and chunks:
+            yield from gather.add(*_chunk_parts(_read_chunk(stream, length, file_size)), zstd)
+            continue
+        if opcode not in _WANTED and opcode != _OP_FOOTER and opcode != _OP_DATA_END:
+            stream.seek(length, os.SEEK_CUR)     # message indexes between chunks, attachments, ...
+            continue
+        yield from gather.flush()               # the records before this one first
+        if opcode in _WANTED:
+            yield memoryview(_read(stream, length)), [(opcode, 0, length, 1, 1)]
+        elif opcode == _OP_FOOTER:
+            _read(stream, length)
+            if stream.read(MAGIC_SIZE) != _MAGIC:
+                raise _Damage("ends inside its closing magic")
+            return
+        else:
+            _read(stream, length)
+            _check_footer(stream)   # the summary section holds nothing this walk yields
+            return
 
 
 # The end of a whole MCAP file: the footer record (opcode, length 20, summary start and offset
@@ -303,16 +373,19 @@ def _check_footer(stream) -> None:
 _RUN_KEY = struct.Struct("<BQH")
 
 
-def _frames(records: memoryview) -> list[tuple[int, int, int, int, int]]:
-    """The wanted records of a decompressed chunk as ``(opcode, start, size, count, step)``:
+def _frames(records: memoryview, bounds: list[int] = ()) -> list[tuple[int, int, int, int, int]]:
+    """The wanted records of decompressed chunks as ``(opcode, start, size, count, step)``:
     ``count`` records whose bodies of ``size`` bytes start at ``start``, ``start + step``, ...
 
     Consecutive message records of one channel and one length (a chunk of force blocks)
     are one frame, found with one numpy comparison of their heads' bytes (11 each: opcode,
     length, channel) instead of a Python step per record; any other record is a frame of
-    its own (count 1)."""
+    its own (count 1). ``bounds``: where the chunks after the first start (in order), each
+    of which must be a record's start (a chunk's records end at its end)."""
     unpack, key = _RECORD_HEAD.unpack_from, _RUN_KEY.unpack_from
     end, at, found = len(records), 0, []
+    bounds = list(bounds)
+    bound = bounds.pop(0) if bounds else end
     while at < end:
         op, n = unpack(records, at)
         step = 9 + n
@@ -322,11 +395,15 @@ def _frames(records: memoryview) -> list[tuple[int, int, int, int, int]]:
             same = heads == heads[0]
             count = len(same) if same.all() else int(np.argmin(same.all(axis=1)))
             found.append((op, at + 9, n, count, step))
-            at += count * step
-            continue
-        at += step
-        if op in _WANTED:
-            found.append((op, at - n, n, 1, step))
+            start, at = at, at + count * step
+        else:
+            start, at = at, at + step
+            if op in _WANTED:
+                found.append((op, at - n, n, 1, step))
+        while bound < at:               # a chunk starting inside this frame: at one of its records
+            if (bound - start) % step:
+                raise _Damage("a record runs past the end of its chunk")
+            bound = bounds.pop(0) if bounds else end
     if at > end:
         raise _Damage("a record runs past the end of its chunk")
     return found

@@ -2,7 +2,8 @@
 ``bogie_recording.cdr_batch``) against mcap-ros2-support's decoder of the same files, written
 by mcap-ros2-support's own writer: runs of equal blocks, and every case where it must fall
 back to one message at a time (sizes mixed in a chunk, topics interleaved, strings or lengths
-that differ under one size, a cut chunk, a chunk failing its CRC, big-endian payloads)."""
+that differ under one size, a cut chunk, a chunk failing its CRC, big-endian payloads), and
+small chunks gathered into one buffer (the live recorder's chunks closed each second)."""
 import os
 import struct
 import sys
@@ -13,6 +14,7 @@ import pytest
 from mcap.writer import CompressionType
 from mcap_ros2.writer import Writer
 
+from bogie_recording import bag_reader
 from bogie_recording.bag_reader import TruncatedBagError, _walk, iter_raw_records, read_messages
 from bogie_recording.cdr import decoder_for
 from bogie_recording.cdr_batch import batch_decoder_for
@@ -115,12 +117,19 @@ def test_one_size_with_other_strings_or_lengths_is_decoded_one_by_one(tmp_path, 
         assert [m.message.header.frame_id for m in ours[:2]] == ["ab", "abcdef"]
 
 
-def test_a_cut_chunk_and_a_chunk_failing_its_crc_end_the_read_after_the_whole_chunks(tmp_path):
+def messages_per_chunk(path: Path, monkeypatch) -> list[int]:
+    """The message records of each chunk of a file (chunks not gathered: each its own buffer)."""
+    with monkeypatch.context() as patch:
+        patch.setattr(bag_reader, "GATHER_BYTES", 0)
+        return [sum(count for op, _, _, count, _ in frames if op == 5) for _, frames in _walk(str(path), False)]
+
+
+def test_a_cut_chunk_and_a_chunk_failing_its_crc_end_the_read_after_the_whole_chunks(tmp_path, monkeypatch):
     blocks = [("/bogie/forces", FORCE_TYPE, FORCE_DEFINITION, force_block(k)) for k in range(40)]
     path = write(tmp_path / "f.mcap", blocks, compression=CompressionType.NONE, chunk_size=50_000)
     whole = path.read_bytes()
     reference = assert_as_mcap_ros2(path)
-    per_chunk = [sum(count for op, _, _, count, _ in frames if op == 5) for _, frames in _walk(str(path), False)]
+    per_chunk = messages_per_chunk(path, monkeypatch)
     ends = list(np.cumsum([n for n in per_chunk if n]))          # messages read up to each chunk's end
     first = ends[0]
     assert 4 <= first and len(ends) > 3
@@ -183,13 +192,15 @@ def _nth(data: bytes, opcode: bytes, n: int) -> int:
     raise AssertionError("no such record")
 
 
-def test_kept_messages_keep_their_chunk_while_later_chunks_reuse_the_free_buffers(tmp_path):
-    """zstd chunks are decompressed into a per-thread pool of buffers: a buffer goes back to
-    use only when no message of its chunk is held. Kept messages (all of them, or every
-    tenth) read the same after the whole file as when they were read."""
+def test_kept_messages_keep_their_chunk_while_later_chunks_reuse_the_free_buffers(tmp_path, monkeypatch):
+    """zstd chunks are decompressed into a per-thread pool of buffers (two chunks gathered in
+    one here): a buffer goes back to use only when no message of its chunks is held. Kept
+    messages (all of them, or every tenth) read the same after the whole file as when they
+    were read."""
     blocks = [("/bogie/forces", FORCE_TYPE, FORCE_DEFINITION, force_block(k)) for k in range(60)]
     path = write(tmp_path / "f.mcap", blocks, chunk_size=20_000)
-    assert sum(1 for _ in _walk(str(path), False)) > 10                    # many chunks
+    monkeypatch.setattr(bag_reader, "GATHER_BYTES", 40_000)
+    assert sum(1 for _ in _walk(str(path), False)) > 5                     # many buffers
     expected = [np.asarray(value["data_n"]) for _, _, _, value in blocks]
     assert_as_mcap_ros2(path)                                             # every message kept
     kept = []
@@ -212,3 +223,48 @@ def test_a_damaged_chunk_length_ends_the_read_without_allocating_it(tmp_path):
     with pytest.warns(RuntimeWarning, match="ends inside a record"):
         got = list(read_messages(str(bad), numpy_arrays=True))
     assert 0 < len(got) < 30 and [m.message.sequence for m in got] == list(range(len(got)))
+
+
+def test_small_chunks_are_gathered_into_runs_across_chunks_and_read_as_mcap_ros2(tmp_path, monkeypatch):
+    """Chunks of 3 force blocks (the live recorder closes a chunk each second) with another
+    topic now and then: the chunks' records are framed and decoded together, a run of blocks
+    spanning chunks decoded at once, every message as mcap-ros2-support decodes it."""
+    messages = []
+    for k in range(120):
+        messages.append(("/bogie/forces", FORCE_TYPE, FORCE_DEFINITION, force_block(k)))
+        if k % 50 == 49:
+            messages.append(("/kinds", "test_msgs/msg/Kinds", FLAT_KINDS, dict(FLAT_VALUE, i32=k)))
+    path = write(tmp_path / "f.mcap", messages, chunk_size=15_000)
+    chunks = messages_per_chunk(path, monkeypatch)
+    assert len(chunks) > 25 and max(chunks) <= 4
+    walked = list(_walk(str(path), True))
+    assert len(walked) < len(chunks) / 10                         # gathered
+    assert max(count for _, frames in walked for op, _, _, count, _ in frames if op == 5) > 20
+    ours = assert_as_mcap_ros2(path)
+    forces = [m for m in ours if m.topic == "/bogie/forces"]
+    assert [m.message.sequence for m in forces] == list(range(120)) and all(batched(m) for m in forces)
+    assert [m.message.i32 for m in ours if m.topic == "/kinds"] == [49, 99]
+
+
+def test_a_chunk_whose_records_run_past_its_end_ends_the_read_after_the_chunks_before_it(tmp_path, monkeypatch):
+    """The third chunk's last record made one byte longer than the chunk holds (its CRC set to
+    none, so only the framing can tell): the two chunks before it are read, whole, then the
+    damage is reported, as when each chunk was framed alone."""
+    blocks = [("/bogie/forces", FORCE_TYPE, FORCE_DEFINITION, force_block(k)) for k in range(30)]
+    path = write(tmp_path / "f.mcap", blocks, compression=CompressionType.NONE, chunk_size=15_000)
+    per_chunk = messages_per_chunk(path, monkeypatch)
+    whole = bytearray(path.read_bytes())
+    body = _nth(bytes(whole), b"\x06", 3)
+    struct.pack_into("<I", whole, body + 24, 0)                  # no CRC
+    (length,) = struct.unpack_from("<Q", whole, body + 32)       # compression "": records from body + 40
+    at = body + 40
+    while at + 9 + struct.unpack_from("<Q", whole, at + 1)[0] < body + 40 + length:
+        at += 9 + struct.unpack_from("<Q", whole, at + 1)[0]
+    struct.pack_into("<Q", whole, at + 1, struct.unpack_from("<Q", whole, at + 1)[0] + 1)
+    bad = tmp_path / "bad.mcap"
+    bad.write_bytes(bytes(whole))
+    with pytest.warns(RuntimeWarning, match="runs past the end of its chunk"):
+        got = list(read_messages(str(bad), numpy_arrays=True))
+    assert [m.message.sequence for m in got] == list(range(per_chunk[0] + per_chunk[1]))
+    with pytest.raises(TruncatedBagError, match="runs past"):
+        list(read_messages(str(bad), strict=True, numpy_arrays=True))

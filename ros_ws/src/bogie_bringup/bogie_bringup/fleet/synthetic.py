@@ -3,7 +3,10 @@
 Forces: each suspension channel's static preload plus a few sinusoids of random phase
 and band-limited noise (seeded), so that every hotspot sees closed cycles and a residue;
 serialized by rclpy (the bytes a live graph records) and written by ``BagWriter`` with
-the identity (vehicle, bogie) in ``metadata.yaml`` and in the MCAP metadata record.
+the identity (vehicle, bogie) in ``metadata.yaml`` and in the MCAP metadata record;
+chunks closed by size (768 KiB, the default), or, with ``chunk_max_age_s``, also by age
+as the live recorder closes them (its ``chunk_max_age_s`` 1.0: ~10 blocks of 100 samples
+at 1 kHz, 55 kB a chunk), the age taken on the recording's own clock (the blocks' stamps).
 """
 from __future__ import annotations
 
@@ -29,16 +32,22 @@ def forces(n_samples: int, dt_s: float, seed: int) -> np.ndarray:
 
 def write_bag(bag_dir, forces_n: np.ndarray, dt_s: float, *, block_size: int = 100, start_ns: int = 0,
               speed_m_s: float = 22.2, distance0_m: float = 0.0, frame_id: str = "leading_bogie",
-              identity: dict | None = None, channel_names=FORCE_CHANNELS) -> int:
+              identity: dict | None = None, channel_names=FORCE_CHANNELS,
+              chunk_max_age_s: float = 0.0) -> int:
     """Write ``forces_n`` as ForceBlock messages on /bogie/forces in a new bag folder;
-    returns the number of blocks."""
+    returns the number of blocks. ``chunk_max_age_s`` > 0: a chunk is also closed once its
+    first block is that old when the next one is stamped (the recorder's timer, checked at
+    every block: 10 blocks of 0.1 s a chunk at 1.0 s)."""
     from rclpy.serialization import serialize_message
 
     from bogie_msgs.msg import ForceBlock
 
     from bogie_recording import BagWriter, RecordingSettings, TopicInfo, full_message_definition
 
-    writer = BagWriter(str(bag_dir), RecordingSettings(custom_data=dict(identity or {})))
+    now_ns = [start_ns]
+    writer = BagWriter(str(bag_dir), RecordingSettings(custom_data=dict(identity or {}),
+                                                       chunk_max_age_s=chunk_max_age_s),
+                       clock=lambda: now_ns[0])
     definition = full_message_definition("bogie_msgs/msg/ForceBlock")
     writer.add_topic(TopicInfo("/bogie/forces", "bogie_msgs/msg/ForceBlock", definition, has_header=True))
     blocks = 0
@@ -55,6 +64,9 @@ def write_bag(bag_dir, forces_n: np.ndarray, dt_s: float, *, block_size: int = 1
         msg.data_n = array("d", np.ascontiguousarray(part, dtype=np.float64).tobytes())
         msg.speed_m_s = speed_m_s
         msg.distance_m = distance0_m + speed_m_s * r0 * dt_s
+        now_ns[0] = stamp_ns
+        if chunk_max_age_s:
+            writer.flush_if_due()
         writer.write("/bogie/forces", serialize_message(msg), stamp_ns)
         blocks += 1
     writer.close()
