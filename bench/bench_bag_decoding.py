@@ -7,9 +7,10 @@ iterated to the end: every force block decoded to a message with its arrays as n
 Bags: the synthetic fleet's (``--bags`` bags of ``--seconds`` s of the six suspension forces
 at 1 kHz in blocks of 100, as ``bench_fleet.py`` writes them: 5 kB messages, ~150 to a
 chunk), the same bags with a chunk closed each second as the live recorder closes them
-(``chunk_max_age_s`` 1.0: 10 blocks, 51 kB a chunk), a 10 kHz bag in blocks of 1,000 (48 kB messages, as the demo's dynamics node
-publishes them) and, when it is there, the demo's own recording ``--demo-bag`` (every topic
-interleaved in its chunks: forces, contact forces, fatigue states, diagnostics).
+(``chunk_max_age_s`` 1.0: 10 blocks, 51 kB a chunk), a 10 kHz bag in blocks of 1,000 (48 kB
+messages, as the demo's dynamics node publishes them) and, when it is there, the demo's own
+recording ``--demo-bag`` (every topic interleaved in its chunks: forces, contact forces,
+fatigue states, diagnostics).
 
 For each, the CPU time (``time.process_time``: one thread, so per core; less sensitive than
 the wall clock to other processes on a shared machine), best of ``--repeat``, of:
