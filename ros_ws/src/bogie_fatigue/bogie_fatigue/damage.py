@@ -16,6 +16,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from . import _kernel
 from .mean_stress import MeanStressCorrection
@@ -115,16 +116,28 @@ def damage_rate(damage, exposure):
 def remaining(damage, rate, critical_damage=1.0):
     """Exposure left until D_crit at the given damage rate: (D_crit - D) / rate.
 
-    0 where D >= D_crit, inf where the rate is 0 and D < D_crit.
+    0 where D >= D_crit, inf where the rate is 0 and D < D_crit. One compiled pass
+    (:func:`_remaining`): a fatigue state asks for two per 1,000 hotspots, which cost 0.27 ms
+    as a dozen numpy passes with their checks (bench_graph "Work per block").
     """
     _check_critical(critical_damage)
     d, r = np.broadcast_arrays(np.asarray(damage, np.float64), np.asarray(rate, np.float64))
-    if np.isnan(d).any() or np.isnan(r).any() or (r < 0).any():
+    out = np.empty(d.shape)
+    if not _remaining(d.ravel(), r.ravel(), float(critical_damage), out.reshape(-1)):
         raise ValueError("damage/rate: rates must be >= 0 and nothing NaN")
-    left = np.maximum(critical_damage - d, 0.0)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        out = np.where(left == 0, 0.0, np.where(r > 0, left / np.where(r > 0, r, 1.0), np.inf))
     return out if out.ndim else float(out)
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _remaining(d, r, critical_damage, out):
+    """``out[i]`` = max(D_crit - d[i], 0) / r[i] (0 where nothing is left, inf where the rate is 0);
+    False (``out`` unfinished) at a NaN damage or a rate that is NaN or < 0."""
+    for i in range(d.size):
+        if math.isnan(d[i]) or not r[i] >= 0.0:
+            return False
+        left = max(critical_damage - d[i], 0.0)
+        out[i] = 0.0 if left == 0.0 else (left / r[i] if r[i] > 0.0 else math.inf)
+    return True
 
 
 @dataclass

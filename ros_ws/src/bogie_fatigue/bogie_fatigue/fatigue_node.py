@@ -1,9 +1,10 @@
 """fatigue_node: stress blocks in, accumulated fatigue damage out (thin shell over ``monitor``).
 
 Subscribes bogie_msgs/StressBlock on /bogie/stress; publishes bogie_msgs/FatigueState on
-/bogie/fatigue_state (right after an accepted block, at most ``publish_rate_hz`` times a
-second, news left over by the rate limit by a timer at that rate, once a second without
-news, and after each service call) and
+/bogie/fatigue_state (right after an accepted block unless a state went out less than a
+period of ``publish_rate_hz`` ago; then news left over by the rate limit goes out when that
+period ends, so no accepted block waits more than a period for its state; once a second
+without news, and after each service call) and
 diagnostic_msgs/DiagnosticArray on /diagnostics; services ``~/get_state``
 (bogie_msgs/srv/GetFatigueState) and ``~/reset`` (bogie_msgs/srv/ResetFatigue).
 Nothing is published on /bogie/fatigue_state while the hotspots are unknown (no block
@@ -77,7 +78,8 @@ NODE_PARAMETERS = (
     ParameterSpec("checkpoint.reset_on_start", False, "discard an existing checkpoint (kept as .bak) instead of "
                                                       "resuming"),
     ParameterSpec("publish_rate_hz", 1.0, "largest fatigue state publication rate [Hz]: a state goes out right "
-                                          "after an accepted block unless one went out less than 1/rate ago",
+                                          "after an accepted block unless one went out less than 1/rate ago, "
+                                          "else 1/rate after that one",
                   0.01, 1000.0),
 )
 
@@ -124,7 +126,9 @@ class FatigueNode(Node):
         self._publish_period_s = 1.0 / node_values["publish_rate_hz"]
         self._last_publish = -math.inf
         self._news = False  # blocks accepted since the last publication
-        steady_timer(self, self._publish_period_s, self._on_timer)
+        # Reset at each publication: it fires one period after the last state (the trailing
+        # publication of what the rate limit held back), then every period (keep-alive, checkpoint).
+        self._state_timer = steady_timer(self, self._publish_period_s, self._on_timer)
         steady_timer(self, DIAGNOSTICS_PERIOD_S, self._publish_diagnostics)
         sn_text, ms_text = self.model.describe()
         self.get_logger().info(f"S-N: {sn_text}; mean stress: {ms_text}; checkpoint: {path or 'none'}; "
@@ -270,6 +274,7 @@ class FatigueNode(Node):
         if (self._news and since >= self._publish_period_s) or since >= KEEPALIVE_S:
             self._last_publish = now
             self._news = False
+            self._state_timer.reset()
             self._state_pub.publish(self.state_message())
 
     def _on_timer(self):

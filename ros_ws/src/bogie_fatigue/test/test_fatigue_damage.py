@@ -53,6 +53,20 @@ def test_miner_life_remaining():
         damage.life(0.1, critical_damage=0.0)
 
 
+def test_remaining_of_arrays_elementwise_and_broadcast():
+    """(D_crit - D) / rate element by element, worked by hand: left 0.75 at 0.25 per km is 3 km;
+    at or beyond D_crit nothing is left whatever the rate; a zero rate leaves forever."""
+    d = np.array([0.25, 1.0, 2.0, 0.0, 0.5, np.inf])
+    rate = np.array([0.25, 0.0, 3.0, 0.0, 1e-310, 1.0])
+    left = damage.remaining(d, rate)
+    assert left.tolist() == [3.0, 0.0, 0.0, math.inf, math.inf, 0.0]   # 0.5 / 1e-310 overflows to inf
+    assert damage.remaining(d[:4], rate[:4], critical_damage=0.5).tolist() == [1.0, 0.0, 0.0, math.inf]
+    grid = damage.remaining(np.array([[0.0], [0.5]]), np.array([0.5, 1.0]))   # broadcast (2, 1) x (2,)
+    assert grid.shape == (2, 2) and grid.tolist() == [[2.0, 1.0], [1.0, 0.5]]
+    for bad_d, bad_rate in ((np.nan, 1.0), (0.1, np.nan), ([0.1, 0.2], [1.0, -1e-300])):
+        with pytest.raises(ValueError, match="rates must be >= 0"):
+            damage.remaining(bad_d, bad_rate)
+
 def test_damage_table_equals_per_hotspot_batch():
     rng = np.random.default_rng(3)
     x = 80e6 + 150e6 * np.cumsum(rng.standard_normal((5000, 4)), axis=0) / 70
