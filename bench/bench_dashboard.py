@@ -107,6 +107,9 @@ class Code:
         from bogie_msgs.msg import FatigueState, ForceBlock, StressBlock
         from rclpy.serialization import deserialize_message
 
+        if self.raw and kind == "fatigue" and hasattr(self.node, "_fatigue_summary"):
+            self.node._on_fatigue("", data)   # the bytes kept, read when a snapshot needs the newest
+            return
         if self.raw:
             callback = {"stress": self.node._on_stress, "forces": self.node._on_forces,
                         "fatigue": self.node._on_fatigue}[kind]

@@ -21,7 +21,9 @@ room for a burst from every node.
 Blocks and states are taken as their CDR bytes (``raw=True``: no rosidl message built, no
 Python object per value) and read with the project's one CDR reader
 (``bogie_recording.cdr.decoder_for``), whose arrays are numpy views of the bytes: of an
-envelope of 1,000 hotspots only the traced hotspots' columns are read.
+envelope of 1,000 hotspots only the traced hotspots' columns are read. A state's bytes are
+kept as they come and only the newest is read, when a page asks or at the page's rate
+(``DashboardState.offer_fatigue``): up to a state per force block arrives, 67-100 a second.
 
 Parameters (read-only, set at start): ``address`` (default 127.0.0.1), ``port`` (0 picks a
 free port), ``token`` or ``token_file`` (required for a non-loopback address),
@@ -175,7 +177,7 @@ class DashboardNode(Node):
             namespaces = bogie_namespaces(self.get_namespace(), values["bogies"])
             self._state = DashboardState(window_s=float(values["window_s"]), bogies=namespaces,
                                          trace_hotspots=int(values["trace_hotspots"]),
-                                         table_hotspots=int(values["table_hotspots"]))
+                                         table_hotspots=int(values["table_hotspots"]), on_unreadable=self._warn)
             self._server = DashboardServer(
                 self._state.snapshot_json, address=values["address"], port=values["port"], token=token,
                 update_rate_hz=float(values["update_rate_hz"]), log=self.get_logger().debug,
@@ -187,8 +189,9 @@ class DashboardNode(Node):
                         (("fatigue", FatigueState), ("stress", StressEnvelope), ("forces", ForceBlock))}
         self._names = {(bogie, kind): HotspotNames() for bogie in namespaces for kind in ("fatigue", "stress")}
         for bogie in namespaces:
+            self.create_subscription(FatigueState, bogie_topic(bogie, "fatigue"),
+                                     functools.partial(self._on_fatigue, bogie), STATE_QOS, raw=True)
             for kind, message_type, callback, qos in (
-                    ("fatigue", FatigueState, self._on_fatigue, STATE_QOS),
                     ("stress", StressEnvelope, self._on_stress, VIEWER_BLOCK_QOS),
                     ("forces", ForceBlock, self._on_forces, VIEWER_BLOCK_QOS)):
                 self.create_subscription(message_type, bogie_topic(bogie, kind),
@@ -196,6 +199,8 @@ class DashboardNode(Node):
         self.create_subscription(DiagnosticArray, topics.DIAGNOSTICS, self._on_diagnostics, _DIAGNOSTICS_QOS)
         self._report = Diagnostics(self)
         steady_timer(self, 1.0, self._publish_status)
+        # The newest fatigue state read at the page's rate, viewers or not (the traced hotspots follow it).
+        steady_timer(self, 1.0 / float(values["update_rate_hz"]), self._state.settle)
         self._server.start()
         protected = " (access token required: open the URL with ?token=<token>)" if token else ""
         self.get_logger().info(f"dashboard at {self.url}{protected}")
@@ -228,8 +233,13 @@ class DashboardNode(Node):
         except (CdrError, DashboardInputError, TraceInputError) as error:
             self._warn(bogie_topic(bogie, kind), error)
 
-    def _on_fatigue(self, bogie: str, msg) -> None:
-        self._state.update_fatigue(fatigue_summary(msg, self._names[bogie, "fatigue"]), bogie=bogie)
+    def _on_fatigue(self, bogie: str, data: bytes) -> None:
+        """A state's CDR bytes kept as they came, read when a page (or the page's timer) needs
+        the newest (``DashboardState.offer_fatigue``)."""
+        self._state.offer_fatigue(functools.partial(self._fatigue_summary, bogie, data), bogie=bogie)
+
+    def _fatigue_summary(self, bogie: str, data: bytes) -> FatigueSummary:
+        return fatigue_summary(self._decode["fatigue"](data), self._names[bogie, "fatigue"])
 
     def _on_stress(self, bogie: str, msg) -> None:
         element_ids, points, labels = self._names[bogie, "stress"].of(msg)

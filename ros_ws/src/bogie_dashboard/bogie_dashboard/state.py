@@ -253,6 +253,7 @@ class _BogieView:
         self.fatigue_text: str | None = None      # the state's JSON (its table's rows) without age_s, on demand
         self.full_text: str | None = None         # the same with every hotspot (hotspots_json), on demand
         self.traced: tuple[str, ...] | None = None  # hotspot keys whose stress is kept (None: no state yet)
+        self.pending: Callable[[], FatigueSummary] | None = None  # the newest state offered, not read yet
         self.motion: dict | None = None
         self.topic = {kind: bogie_topic(name, kind) for kind in BOGIE_TOPICS}
 
@@ -269,7 +270,8 @@ class DashboardState:
 
     def __init__(self, window_s: float = 20.0, n_buckets: int = 300, max_diagnostics: int = 32,
                  clock: Callable[[], float] = time.monotonic, bogies: Sequence[str] = ("",),
-                 trace_hotspots: int = 8, table_hotspots: int = 20):
+                 trace_hotspots: int = 8, table_hotspots: int = 20,
+                 on_unreadable: Callable[[str, ValueError], None] | None = None):
         if not (isinstance(max_diagnostics, int) and max_diagnostics >= 1):
             raise DashboardInputError(f"max_diagnostics: must be an integer >= 1, got {max_diagnostics!r}")
         if not (isinstance(trace_hotspots, int) and trace_hotspots >= 1):
@@ -279,6 +281,7 @@ class DashboardState:
         if not bogies or len(set(bogies)) != len(bogies) or any(not isinstance(b, str) for b in bogies):
             raise DashboardInputError(f"bogies: one or more distinct names expected, got {list(bogies)!r}")
         self._lock = threading.Lock()
+        self._settling = threading.Lock()   # one reader of the offered states at a time (settle)
         self._clock = clock
         self._bogies = {name: _BogieView(name, window_s, n_buckets) for name in bogies}
         self._window_s = next(iter(self._bogies.values())).stress.window_s
@@ -288,6 +291,7 @@ class DashboardState:
         self._table_hotspots = table_hotspots
         self._received = {topic: _TopicCount() for view in self._bogies.values() for topic in view.topic.values()}
         self._received[topics.DIAGNOSTICS] = _TopicCount()
+        self._on_unreadable = on_unreadable   # a state offered that cannot be read (the node: a warning)
 
     @property
     def bogies(self) -> tuple[str, ...]:
@@ -306,12 +310,44 @@ class DashboardState:
 
     def update_fatigue(self, summary: FatigueSummary, bogie: str | None = None) -> None:
         """Keep the newest fatigue state of a bogie (a bad one raises and is not kept)."""
+        view = self._view(bogie)
+        self._keep_fatigue(view, summary)
+        with self._lock:
+            self._count(view.topic["fatigue"])
+
+    def _keep_fatigue(self, view: _BogieView, summary: FatigueSummary) -> None:
         summary.validate()
         traced = self._most_damaged(summary)
-        view = self._view(bogie)
         with self._lock:
             view.fatigue, view.fatigue_text, view.full_text, view.traced = summary, None, None, traced
+
+    def offer_fatigue(self, load: Callable[[], FatigueSummary], bogie: str | None = None) -> None:
+        """A fatigue state received (counted now) and read later: ``load()`` makes its summary
+        when :meth:`settle` runs (the snapshots call it), and only the newest state offered by
+        then is read. States come up to once per force block (67-100 a second), pages ask a
+        few times a second: reading each state as it came cost the dashboard 0.4 ms per state of
+        1,000 hotspots (its CDR decoding, the checks, the ranking of the traced hotspots)."""
+        view = self._view(bogie)
+        with self._lock:
+            view.pending = load
             self._count(view.topic["fatigue"])
+
+    def settle(self) -> None:
+        """Read the newest fatigue state offered to each bogie since the last call (as
+        :meth:`update_fatigue`); one that cannot be read (``load`` or the checks raise a
+        ValueError) is not kept and goes to ``on_unreadable(topic, error)`` (raised without it)."""
+        with self._settling:
+            for view in self._bogies.values():
+                with self._lock:
+                    load, view.pending = view.pending, None
+                if load is None:
+                    continue
+                try:
+                    self._keep_fatigue(view, load())
+                except ValueError as error:
+                    if self._on_unreadable is None:
+                        raise
+                    self._on_unreadable(view.topic["fatigue"], error)
 
     def _most_damaged(self, f: FatigueSummary) -> tuple[str, ...]:
         """The keys of the critical hotspot and the next most damaged, ``trace_hotspots`` in all
@@ -374,7 +410,9 @@ class DashboardState:
     def snapshot_json(self) -> str:
         """Everything the page shows, as JSON text (SI units): per bogie under ``bogies`` (in
         order), the first bogie's also at the top level. A fatigue state's part is encoded
-        once (on the first snapshot after it arrived) and its ``age_s`` added each time."""
+        once (on the first snapshot after it arrived) and its ``age_s`` added each time. The
+        states offered (:meth:`offer_fatigue`) are read first (:meth:`settle`)."""
+        self.settle()
         with self._lock:
             now = self._clock()
             taken = [(view, view.fatigue, view.fatigue_text, view.stress.window(), view.forces.window(),
@@ -410,6 +448,7 @@ class DashboardState:
         """Every hotspot of each bogie's latest fatigue state (what the snapshot's table lists and
         the rest), as ``{"fatigue": <the first bogie's>, "bogies": [{"name", "fatigue"}, ...]}``:
         the page's "all hotspots" (``/hotspots.json``). Encoded once per state, when asked."""
+        self.settle()
         with self._lock:
             taken = [(view, view.fatigue, view.full_text) for view in self._bogies.values()]
         parts = []

@@ -174,6 +174,34 @@ def test_a_bad_fatigue_state_is_refused_and_the_last_good_one_kept(changes, fiel
     assert state.snapshot()["fatigue"]["stamp_s"] == 12.5
 
 
+def test_offered_states_are_counted_on_arrival_and_only_the_newest_is_read():
+    """offer_fatigue: every state counts as received, but a snapshot reads only the newest
+    offered since the last one; a state that cannot be read goes to on_unreadable and the last
+    good one stays."""
+    unreadable, loaded = [], []
+    state = DashboardState(on_unreadable=lambda topic, error: unreadable.append((topic, str(error))))
+
+    def offered(**changes):
+        def load():
+            loaded.append(changes.get("stamp_s"))
+            return summary(**changes)
+        state.offer_fatigue(load)
+    for stamp in (1.0, 2.0, 3.0):
+        offered(stamp_s=stamp)
+    snap = state.snapshot()
+    assert snap["fatigue"]["stamp_s"] == 3.0 and loaded == [3.0]
+    assert snap["topics"]["/bogie/fatigue_state"]["count"] == 3
+    offered(stamp_s=4.0, critical_index=7)   # not an index of 3 hotspots
+    snap = state.snapshot()
+    assert snap["fatigue"]["stamp_s"] == 3.0 and snap["topics"]["/bogie/fatigue_state"]["count"] == 4
+    assert unreadable == [("/bogie/fatigue_state", unreadable[0][1])] and "critical_index" in unreadable[0][1]
+    state.settle()   # nothing new offered: nothing read again
+    assert loaded == [3.0, 4.0]
+    with pytest.raises(DashboardInputError, match="critical_index"):   # without on_unreadable: raised
+        plain = DashboardState()
+        plain.offer_fatigue(lambda: summary(critical_index=7))
+        plain.settle()
+
 def test_stress_trace_is_the_critical_hotspots_column_found_by_identity():
     state = DashboardState(window_s=1.0, n_buckets=10)
     # Columns in another order than the fatigue arrays: the critical one (22/z1) is column 0.
