@@ -143,6 +143,28 @@ def test_replay_node_csv_keeps_original_stamps(ros_context, tmp_path):
     assert csv_run_id(str(log), 4) != csv_run_id(str(log), 5)
 
 
+def test_replay_node_replays_the_blocks_its_check_read_while_they_are_small(ros_context, tmp_path, monkeypatch):
+    """A log whose samples fit KEEP_PARSED_BYTES is parsed once, at the start's check (the file
+    can go afterwards); a larger one is read again as it is replayed: the same blocks."""
+    from bogie_dynamics import replay_node
+
+    log = tmp_path / "run.csv"
+    write_csv(log, n=30)
+    replayed = {}
+    for keep_bytes in (2 ** 20, 8):
+        monkeypatch.setattr(replay_node, "KEEP_PARSED_BYTES", keep_bytes)
+        node = replay_node.ReplayNode(context=ros_context, parameter_overrides=params(file=str(log), block_size=4,
+                                                                                       rate=0.0))
+        if keep_bytes > 8:
+            moved = log.rename(tmp_path / "gone.csv")
+        got = spin_collect(ros_context, node, ["/bogie/forces"], lambda g: len(g["/bogie/forces"]) >= 8)
+        replayed[keep_bytes] = [(m.sequence, m.header.stamp.nanosec, list(m.data_n)) for m in got["/bogie/forces"]]
+        if keep_bytes > 8:
+            moved.rename(log)
+        node.destroy_node()
+    assert len(replayed[8]) == 8 and replayed[2 ** 20] == replayed[8]
+    assert replayed[8][7][2][-2:] == [79e3, 128e3]   # the last row: 50 + 29 kN, 99 + 29 kN
+
 def test_replay_node_paces_to_the_log_time(ros_context, tmp_path):
     from bogie_dynamics.replay_node import ReplayNode
 
