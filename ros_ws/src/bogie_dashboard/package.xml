@@ -13,6 +13,7 @@
   <exec_depend>bogie_common</exec_depend>
   <exec_depend>bogie_recording</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-numba</exec_depend>
 
   <test_depend>bogie_dynamics</test_depend>
   <test_depend>bogie_stress</test_depend>

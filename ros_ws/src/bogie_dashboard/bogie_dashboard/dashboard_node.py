@@ -59,6 +59,7 @@ from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from . import (DashboardConfigError, DashboardInputError, DashboardServer, DashboardState, DiagnosticEntry,
                FatigueSummary)
 from .state import bogie_topic
+from . import trace_buffer
 from .trace_buffer import TraceInputError
 
 #: Stress envelopes and force blocks: the latest only, best-effort (see the module's docstring).
@@ -185,6 +186,7 @@ class DashboardNode(Node):
         except (DashboardConfigError, DashboardInputError, TraceInputError) as error:
             self.destroy_node()
             raise DashboardConfigError(str(error)) from error
+        trace_buffer.warm_up()   # the traces' compiled kernel: from numba's cache, or compiled now
         self._decode = {kind: cdr_decoder(message_type) for kind, message_type in
                         (("fatigue", FatigueState), ("stress", StressEnvelope), ("forces", ForceBlock))}
         self._names = {(bogie, kind): HotspotNames() for bogie in namespaces for kind in ("fatigue", "stress")}

@@ -20,9 +20,73 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 _EMPTY = np.iinfo(np.int64).min
 _BOUNDARY_TOLERANCE = 1e-6  # of a bucket length
+
+
+@njit(cache=True, nogil=True)
+def _fmin(a, b):
+    """numpy's ``fmin``: the smaller, a NaN ignored (NaN only if both are)."""
+    if a != a:
+        return b
+    if b != b:
+        return a
+    return a if a <= b else b
+
+
+@njit(cache=True, nogil=True)
+def _fmax(a, b):
+    """numpy's ``fmax``: the larger, a NaN ignored (NaN only if both are)."""
+    if a != a:
+        return b
+    if b != b:
+        return a
+    return a if a >= b else b
+
+
+@njit(cache=True, nogil=True)
+def _bucket_of_row(first_s, period_s, bucket_s, row):
+    return np.int64(math.floor((first_s + period_s * row) / bucket_s + _BOUNDARY_TOLERANCE))
+
+
+@njit(cache=True, nogil=True)
+def _add_rows(first_s, period_s, bucket_s, low, high, newest, ids, minimum, maximum):
+    """Rows ``low``/``high`` (n, channels), row i at ``first_s + i * period_s``, into the ring
+    (``ids``, ``minimum``, ``maximum``) whose newest bucket is ``newest`` (this block's included):
+    each run of rows in one bucket reduced with fmin/fmax, merged into the bucket's slot when
+    the slot holds that bucket, else written over it; buckets older than the window skipped.
+    One compiled pass: the same values as the numpy passes it replaced (a dozen small array
+    operations per block, 0.15 ms of the dashboard's CPU per force block and per envelope)."""
+    n, channels = low.shape
+    n_buckets = ids.size
+    row = 0
+    while row < n:
+        bucket = _bucket_of_row(first_s, period_s, bucket_s, row)
+        end = row + 1
+        while end < n and _bucket_of_row(first_s, period_s, bucket_s, end) == bucket:
+            end += 1
+        if bucket > newest - n_buckets:
+            slot = bucket % n_buckets
+            merge = ids[slot] == bucket
+            for c in range(channels):
+                lo, hi = low[row, c], high[row, c]
+                for r in range(row + 1, end):
+                    lo, hi = _fmin(lo, low[r, c]), _fmax(hi, high[r, c])
+                if merge:
+                    lo, hi = _fmin(minimum[slot, c], lo), _fmax(maximum[slot, c], hi)
+                minimum[slot, c], maximum[slot, c] = lo, hi
+            ids[slot] = bucket
+        row = end
+
+
+def warm_up() -> None:
+    """Compile (or load from numba's cache) the buffer's kernel now, not in a first callback."""
+    frozen = np.zeros((3, 1))
+    frozen.flags.writeable = False   # a received message's samples: a view of its bytes
+    for samples in (np.zeros((3, 1)), frozen):
+        MinMaxTraceBuffer(1.0, 2).add_block(0.0, 0.1, ("x",), samples)
 
 
 class TraceInputError(ValueError):
@@ -122,29 +186,19 @@ class MinMaxTraceBuffer:
             raise TraceInputError(f"first_sample_s: must be finite, got {first_sample_s!r}")
         if data.shape[0] == 0:
             return
-        times = first_sample_s + sample_period_s * np.arange(data.shape[0])
+        last_t = first_sample_s + sample_period_s * (data.shape[0] - 1)
         # A sample on a bucket boundary (t0 a whole number of buckets, as is usual) must
         # not fall into the previous bucket through rounding (4.1 / 0.1 = 40.999...).
-        bucket = np.floor(times / self.bucket_s + _BOUNDARY_TOLERANCE).astype(np.int64)
-        if self._newest_bucket is not None and bucket[-1] <= self._newest_bucket - self.n_buckets:
+        last_bucket = math.floor(last_t / self.bucket_s + _BOUNDARY_TOLERANCE)
+        if self._newest_bucket is not None and last_bucket <= self._newest_bucket - self.n_buckets:
             self._reset(channels)
         elif channels != self._channels:
             self._rechannel(channels)
-        # Bucket numbers are non-decreasing within a block: reduce each run of equal numbers.
-        starts = np.flatnonzero(np.r_[True, bucket[1:] != bucket[:-1]])
-        numbers = bucket[starts]
-        block_min = np.fmin.reduceat(data, starts, axis=0)
-        block_max = np.fmax.reduceat(upper, starts, axis=0)
-        newest = int(numbers[-1]) if self._newest_bucket is None else max(self._newest_bucket, int(numbers[-1]))
-        keep = numbers > newest - self.n_buckets
-        numbers, block_min, block_max = numbers[keep], block_min[keep], block_max[keep]
-        slots = numbers % self.n_buckets
-        same = (self._ids[slots] == numbers)[:, None]
-        self._min[slots] = np.where(same, np.fmin(self._min[slots], block_min), block_min)
-        self._max[slots] = np.where(same, np.fmax(self._max[slots], block_max), block_max)
-        self._ids[slots] = numbers
+        newest = last_bucket if self._newest_bucket is None else max(self._newest_bucket, last_bucket)
+        _add_rows(float(first_sample_s), float(sample_period_s), self.bucket_s, np.ascontiguousarray(data),
+                  np.ascontiguousarray(upper), newest, self._ids, self._min, self._max)
         self._newest_bucket = newest
-        last_s = float(times[-1]) + last_row_span_s
+        last_s = last_t + last_row_span_s
         self._latest_s = last_s if self._latest_s is None else max(self._latest_s, last_s)
 
     def window(self) -> TraceWindow:
