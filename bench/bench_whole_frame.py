@@ -55,6 +55,8 @@ import numpy as np
 
 from bogie_bringup.fleet import synthetic
 from bogie_bringup.life_cli import stress_source
+from bogie_bringup.builtin_frame import builtin_hotspot_table
+from bogie_bringup.frame_life import hotspot_mask, missed_points
 from bogie_bringup.run_cli import default_config
 from bogie_fatigue.model_config import build_monitor
 from bogie_fatigue.rainflow import StreamingRainflow
@@ -68,6 +70,8 @@ DT_S = 1e-3
 BLOCK = 100
 MEASURE = "signed_von_mises"
 TARGET = 1e8
+SCREENING = "fused float32 screening"
+TOP = 100
 
 
 def load() -> str:
@@ -110,12 +114,13 @@ class TimedRainflow(StreamingRainflow):
         return timed(self.cpu_s, "count", super()._count, *args)
 
 
-def timed_source(source_class):
+def timed_source(source_class, **options):
     """A subclass of the stress source ``source_class`` (a SuperposedStress, today's or a
-    commit's) whose scans add their CPU time to ``cpu_s["scan"]``."""
+    commit's; ``options``: more of its keyword arguments) whose scans add their CPU time to
+    ``cpu_s["scan"]``."""
     class TimedSource(source_class):
         def __init__(self, cpu_s, *args, **kwargs):
-            super().__init__(*args, **kwargs)
+            super().__init__(*args, **kwargs, **options)
             self.cpu_s = cpu_s
 
         def scan(self, *args):
@@ -123,7 +128,7 @@ def timed_source(source_class):
     return TimedSource
 
 
-def count(table, forces, fused, dtype=np.float64):
+def count(table, forces, fused):
     """(wall s, CPU s, monitor, CPU s of the superposition alone) of every block of ``forces``
     through the monitor on one thread (the counter a :class:`TimedRainflow`); ``fused``: a
     :func:`timed_source` class (the fused path), or None (formed)."""
@@ -139,7 +144,6 @@ def count(table, forces, fused, dtype=np.float64):
             stress = fused(monitor.stream.cpu_s, table, part, MEASURE, threads=1)
         else:
             stress = table.superpose(part, MEASURE, threads=1)
-            stress = stress if dtype == np.float64 else stress.astype(dtype)
             superposing += time.process_time() - c0
         monitor.accept(k, hotspots, stress, part.shape[0], DT_S, 22.2, 22.2 * r0 * DT_S)
         wall += time.perf_counter() - t0
@@ -153,6 +157,35 @@ def same_counts(a, b) -> bool:
                for k in ("damage", "damage_with_residue", "cycles_counted", "max_range"))
 
 
+def events_per_point_sample(stream, n_samples) -> float:
+    """Turning points per point-sample: twice the closed cycles, plus the residue's points."""
+    return (2 * stream.cycles_counted.sum() + stream.residue_lengths().sum()) / (stream.n_channels * n_samples)
+
+
+def hotspots_of(table) -> np.ndarray:
+    """Per point of ``table``: whether it is one of the built-in frame's live hotspots."""
+    return hotspot_mask(table, UnitStressTable.load(builtin_hotspot_table()))
+
+
+def screening_error(exact, screened, is_hotspot) -> str:
+    """How the float32 screening's counts differ from the float64 ones over the frame: the
+    largest relative change of damage (with residue), the points whose cycle counts differ,
+    how many of the TOP most damaged points change rank, and the points the hotspot selection
+    missed (``frame_life.missed_points``) in each."""
+    a, b = exact.damage_with_residue, screened.damage_with_residue
+    hit = a > 0
+    change = np.max(np.abs(b[hit] - a[hit]) / a[hit]) if hit.any() else 0.0
+    top_a, top_b = np.argsort(-a, kind="stable")[:TOP], np.argsort(-b, kind="stable")[:TOP]
+    moved = int(np.count_nonzero(top_a != top_b))
+    cycles = int(np.count_nonzero(exact.cycles_counted != screened.cycles_counted))
+    missed = [missed_points(d, is_hotspot) for d in (a, b)]
+    same = "the same points" if np.array_equal(*missed) else "DIFFERENT points"
+    return (f"float32 screening against float64: damage moves by up to {change:.2e} relative ({hit.sum()} points "
+            f"with damage); {cycles} points count other cycles; {moved} of the {TOP} most damaged points change "
+            f"rank; missed by the {int(is_hotspot.sum())} hotspots: {missed[0].size} (float64) / {missed[1].size} "
+            f"(float32), {same}")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--quick", action="store_true", help="1 s of the track forces, 1 repeat")
@@ -162,7 +195,8 @@ def main() -> None:
     parser.add_argument("--table", help="unit-stress table (npz; default: the built-in frame's, built if needed)")
     parser.add_argument("--before", metavar="COMMIT", help="also time the fused path of bogie_stress at COMMIT")
     args = parser.parse_args()
-    paths = {"formed (superpose, then push)": None, "fused (push_source)": timed_source(SuperposedStress)}
+    paths = {"formed (superpose, then push)": None, "fused (push_source)": timed_source(SuperposedStress),
+             SCREENING: timed_source(SuperposedStress, precision="float32")}
     if args.before:
         try:
             before = package_at(args.before, "ros_ws/src/bogie_stress", "bogie_stress")
@@ -191,15 +225,16 @@ def main() -> None:
                     best[name_] = (wall, cpu, monitor, superposing)
         rate = {k: table.n_points * n / best[k][0] for k in best}
         cpu_rate = {k: table.n_points * n / best[k][1] for k in best}
-        formed_key, fused_key, *before_key = paths
-        formed, fused = best[formed_key][2].stream, best[fused_key][2].stream
+        formed_key, fused_key, screening_key, *before_key = paths
+        formed, fused, screened = (best[k][2].stream for k in (formed_key, fused_key, screening_key))
         events = formed.cycles_counted.sum()
         print(f"\n{name} forces: {events / table.n_points:.0f} closed cycles per point; {load()}")
         for key in paths:
             print(f"  {key:<30} {rate[key]:.3g} point-samples/s per core (CPU time {cpu_rate[key]:.3g})")
         print(f"  fused / formed {rate[fused_key] / rate[formed_key]:.2f}x (CPU time "
               f"{cpu_rate[fused_key] / cpu_rate[formed_key]:.2f}x)   "
-              f"fused {'met' if cpu_rate[fused_key] >= TARGET else 'NOT met'} "
+              f"fused {'met' if cpu_rate[fused_key] >= TARGET else 'NOT met'}, float32 screening "
+              f"{'met' if cpu_rate[screening_key] >= TARGET else 'NOT met'} "
               f"(target >= {TARGET:g} point-samples/s per core, CPU time)")
         for key in before_key:
             scans = [best[k][2].stream.cpu_s["scan"] for k in (key, fused_key)]
@@ -207,20 +242,16 @@ def main() -> None:
             print(f"  fused now / {key}: {cpu_rate[fused_key] / cpu_rate[key]:.2f}x CPU time, the scan alone "
                   f"{scans[0] / scans[1]:.2f}x; counts {counts}")
         ns = 1e9 / (table.n_points * n)
-        scan_s, count_s = (fused.cpu_s[k] for k in ("scan", "count"))
-        print(f"  CPU ns per point-sample (1e8 point-samples/s is 10): fused scan (superposition, measure and "
-              f"reversal scan in one pass) {scan_s * ns:.2f}, counting loop and damage {count_s * ns:.2f}, the rest "
-              f"{(best[fused_key][1] - scan_s - count_s) * ns:.2f}; the formed path's superposition and measure alone "
-              f"{best[formed_key][3] * ns:.2f} (it also stores the block)")
-        print(f"  damage, damage with residue, cycles, max range of the two paths: "
+        for key in (fused_key, screening_key):
+            scan_s, count_s = (best[key][2].stream.cpu_s[k] for k in ("scan", "count"))
+            print(f"  CPU ns per point-sample (1e8 point-samples/s is 10), {key}: scan (superposition, measure "
+                  f"and reversal scan in one pass) {scan_s * ns:.2f}, counting loop and damage {count_s * ns:.2f}, "
+                  f"the rest {(best[key][1] - scan_s - count_s) * ns:.2f}")
+        print(f"  the formed path's superposition and measure alone {best[formed_key][3] * ns:.2f} (it also stores "
+              f"the block); {events_per_point_sample(fused, n):.3f} turning points per point-sample")
+        print(f"  damage, damage with residue, cycles, max range of the two float64 paths: "
               f"{'bit-identical' if same_counts(formed, fused) else 'DIFFER'}")
-        rounded = count(table, forces[:min(n, 1000)], None, dtype=np.float32)[2]
-        exact = count(table, forces[:min(n, 1000)], None)[2]
-        a, b = exact.stream.damage_with_residue, rounded.stream.damage_with_residue
-        top_a, top_b = np.argsort(-a, kind="stable")[:100], np.argsort(-b, kind="stable")[:100]
-        moved = int(np.count_nonzero(top_a != top_b))
-        print(f"  stress rounded to float32 (not used): damage moves by up to {np.max(np.abs(b - a) / a):.1e} "
-              f"relative over the first {min(n, 1000) * DT_S:g} s; {moved} of the 100 most damaged points change rank")
+        print("  " + screening_error(fused, screened, hotspots_of(table)))
         print(f"  memory: counter state {fused.memory_bytes() / 1e6:.0f} MB, scratch "
               f"{fused.scratch_bytes() / 1e6:.0f} MB; a formed block {BLOCK * table.n_points * 8 / 1e6:.0f} MB "
               f"(float64), not made by the fused path; "

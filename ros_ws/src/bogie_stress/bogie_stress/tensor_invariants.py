@@ -40,7 +40,7 @@ from bogie_common.channel_threads import ChannelPool
 from llvmlite import ir
 from numba import types
 from numba.core import cgutils
-from numba.extending import intrinsic
+from numba.extending import intrinsic, overload
 
 #: Component order of the last axis of every tensor array in this package.
 COMPONENTS = ("sxx", "syy", "szz", "txy", "tyz", "tzx")
@@ -147,12 +147,16 @@ def fma(typingctx, a, b, c):
     """``a * b + c`` rounded once (IEEE 754 fusedMultiplyAdd; LLVM ``llvm.fma``: one vfmadd on a CPU
     with FMA, a correctly rounded library call on one without, so the bits are the same on both).
     The superposition's sums are chains of it: half the instructions of a multiply and an add,
-    and one rounding less per channel."""
+    and one rounding less per channel. In float64, or in float32 when all three are float32
+    (the whole frame's screening kernel, ``superposed_rainflow``)."""
+    single = all(a_ == types.float32 for a_ in (a, b, c))
+    kind, name = (types.float32, "llvm.fma.f32") if single else (types.float64, "llvm.fma.f64")
+
     def codegen(context, builder, signature, args):
-        f64 = ir.DoubleType()
-        fn = cgutils.get_or_insert_function(builder.module, ir.FunctionType(f64, [f64, f64, f64]), "llvm.fma.f64")
+        f = ir.FloatType() if single else ir.DoubleType()
+        fn = cgutils.get_or_insert_function(builder.module, ir.FunctionType(f, [f, f, f]), name)
         return builder.call(fn, args)
-    return types.float64(types.float64, types.float64, types.float64), codegen
+    return kind(kind, kind, kind), codegen
 
 
 #: Points per tile of the superposition kernel. Each loop over a tile has a fixed cost (its
@@ -304,6 +308,35 @@ def _plane_signed_von_mises(sx, sy, txy):
     vm = _von_mises(sx, sy, 0.0, txy, 0.0, 0.0)
     vm = np.nan if (vm < _RANGE_LO) | (vm > _RANGE_HI) else vm
     return vm if sx + sy >= 0.0 else -vm
+
+
+# The float32 form's range: components and von Mises in [2^-60, 2^60] keep its squares normal.
+_RANGE32_LO, _RANGE32_HI = np.float32(2.0 ** -60), np.float32(2.0 ** 60)
+_HALF32, _THREE32 = np.float32(0.5), np.float32(3.0)
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _plane_signed_von_mises_float32(sx, sy, txy):
+    """:func:`_plane_signed_von_mises` of float32 components, in float32 (every operation
+    rounded to float32; NaN out of the float32 form's range ``_RANGE32_LO``): the whole
+    frame's screening kernel (``superposed_rainflow``, ``precision="float32"``)."""
+    d = sx - sy
+    vm = np.sqrt(_HALF32 * (d * d + sy * sy + sx * sx) + _THREE32 * (txy * txy))
+    vm = np.float32(np.nan) if (vm < _RANGE32_LO) | (vm > _RANGE32_HI) else vm
+    return vm if sx + sy >= np.float32(0.0) else -vm
+
+
+def plane_signed_measure(sx, sy, txy):
+    """Signed von Mises of plane-stress components in their own precision, in compiled code:
+    :func:`_plane_signed_von_mises` (float64) or :func:`_plane_signed_von_mises_float32`."""
+    raise NotImplementedError("compiled code only")
+
+
+@overload(plane_signed_measure, inline="always")
+def _plane_signed_measure_of(sx, sy, txy):
+    if sx == types.float32 and sy == types.float32 and txy == types.float32:
+        return lambda sx, sy, txy: _plane_signed_von_mises_float32(sx, sy, txy)
+    return lambda sx, sy, txy: _plane_signed_von_mises(sx, sy, txy)
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")

@@ -1,6 +1,8 @@
 """The whole frame's fused path (superposed_rainflow): the stress of a force block counted
 without being formed gives the counts of forming it and pushing it, bit for bit, for any
-block split and thread count; checked also against the PyPI ``rainflow`` package."""
+block split and thread count; checked also against the PyPI ``rainflow`` package. The float32
+screening kernel: its rows within float32 round-off of the float64 stress, its counts those of
+pushing its own rows, for any split."""
 import numpy as np
 import pytest
 import rainflow as pypi_rainflow
@@ -53,11 +55,11 @@ def solid_table():
     return table_of(tensors, "CHEXA")
 
 
-def counted(table, f, measure, cuts, model, threads, fused):
+def counted(table, f, measure, cuts, model, threads, fused, precision="float64"):
     counter = StreamingRainflow(table.n_points, model=model, threads=threads)
     for r0, r1 in zip(cuts[:-1], cuts[1:]):
         if fused:
-            counter.push_source(SuperposedStress(table, f[r0:r1], measure, threads))
+            counter.push_source(SuperposedStress(table, f[r0:r1], measure, threads, precision))
         else:
             counter.push(table.superpose(f[r0:r1], measure, threads))
     return counter
@@ -173,3 +175,51 @@ def test_fused_largest_stress_of_each_block_is_the_formed_blocks(frame_points, d
         assert peaks[True] == peaks[False]
         assert peaks[False] == [np.abs(frame_points.superpose(f[r0:r1], "signed_von_mises")).max()
                                 for r0, r1 in zip(cuts[:-1], cuts[1:])]
+
+
+def test_float32_screening_rows_are_the_stress_to_float32_round_off(frame_points):
+    """The screening kernel's rows (``array()``: each the last row of a one-row scan) against the
+    float64 stress of the same forces: float32 values, apart from the float64 ones, and within
+    the round-off of summing six channels in float32 and measuring in float32 (each sum's error
+    below 8 u |F| |u| per component, u = 2^-24; von Mises is 1-Lipschitz in the norm
+    sqrt(sx^2 + sy^2 - sx sy + 3 txy^2) <= 2 max|component|)."""
+    f = forces(300, seed=5)
+    exact = frame_points.superpose(f, "signed_von_mises")
+    rows = SuperposedStress(frame_points, f, "signed_von_mises", precision="float32").array()
+    assert rows.dtype == np.float64 and np.array_equal(rows.astype(np.float32), rows)
+    assert np.count_nonzero(rows != exact) > rows.size // 2
+    terms = np.abs(f) @ np.abs(frame_points._by_component[:, [0, 1, 3]]).max(axis=1)   # sum_k |F_k| max|u_k| [Pa]
+    bound = 2 * 8 * 2.0 ** -24 * terms + 4 * 2.0 ** -24 * np.abs(exact)
+    assert np.all(np.abs(rows - exact) <= bound)
+    assert np.array_equal(np.sign(rows[np.abs(exact) > bound]), np.sign(exact[np.abs(exact) > bound]))
+
+
+def test_float32_screening_counts_its_own_rows_for_any_split_and_threads(frame_points, damaging_sn):
+    """push_source of the float32 screening: the counts of pushing its rows, bit for bit, for
+    any split (1-row and empty blocks) and 1 or 2 threads; its damage near the float64 one."""
+    model = build_model(sn_values(damaging_sn))
+    f = forces(700, seed=8)
+    screening = SuperposedStress(frame_points, f, "signed_von_mises", precision="float32")
+    reference = StreamingRainflow(frame_points.n_points, model=model)
+    reference.push(screening.array())
+    assert reference.cycles_counted.min() > 10
+    rng = np.random.default_rng(8)
+    for threads in (1, 2):
+        inner = sorted(rng.choice(np.arange(1, 700), size=9, replace=False).tolist())
+        for cuts in ([0, 700], [0, 1, *inner, 700], [0, *inner, inner[-1], 700]):
+            assert_same(counted(frame_points, f, "signed_von_mises", cuts, model, threads, True, "float32"),
+                        reference)
+    exact = counted(frame_points, f, "signed_von_mises", [0, 700], model, 1, fused=True)
+    np.testing.assert_allclose(reference.damage_with_residue, exact.damage_with_residue, rtol=1e-4)
+
+
+def test_float32_screening_leaves_other_tiles_and_measures_in_float64(solid_table, damaging_sn):
+    """Only plane-stress signed von Mises tiles are screened in float32: 3-D tensors, and other
+    measures, count as the float64 path, bit for bit; an unknown precision is refused."""
+    model = build_model(sn_values(damaging_sn))
+    f = 10.0 * forces(300, seed=9)
+    for measure in ("signed_von_mises", "von_mises"):
+        assert_same(counted(solid_table, f, measure, [0, 150, 300], model, 1, True, "float32"),
+                    counted(solid_table, f, measure, [0, 150, 300], model, 1, True))
+    with pytest.raises(ValueError, match="precision"):
+        SuperposedStress(solid_table, f, "von_mises", precision="float16")
