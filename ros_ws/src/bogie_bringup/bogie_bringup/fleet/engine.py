@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import logging
 import os
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -52,17 +53,34 @@ class FleetResult:
 KNOWN_INLINE = 256
 
 
+#: Dask settings of the embedded cluster (its scheduler, nannies and workers read them at
+#: start): no statistical profiler. Each Dask server (the scheduler in this process, each
+#: nanny and worker) starts a thread that samples its event loop's stack every 10 ms under
+#: the GIL, and each worker two callbacks that sample its task thread; the worker plugin
+#: stops the callbacks on any cluster (``worker.stop_profiler``), this also the threads.
+EMBEDDED_CONFIG = {"distributed.worker.profile.enabled": False}
+
+
+@contextmanager
 def make_cluster(workers: int | None = None, scheduler: str | None = None):
-    """A Client of ``scheduler`` (tcp://HOST:8786), or of an embedded LocalCluster with one
-    single-threaded worker process per core (``workers``)."""
+    """``with make_cluster(...) as client``: a Client of ``scheduler`` (tcp://HOST:8786), or
+    of an embedded LocalCluster with one single-threaded worker process per core
+    (``workers``), the cluster closed with the client (``Client(cluster)`` alone leaves a
+    cluster it did not start running: its worker processes and scheduler stayed up, idle
+    but heartbeating and profiling, until the process ended)."""
+    import dask
     from distributed import Client, LocalCluster
 
     if scheduler:
-        return Client(scheduler)
+        with Client(scheduler) as client:
+            yield client
+        return
     n = workers or os.cpu_count() or 1
-    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0",
-                           silence_logs=logging.ERROR, env=dict(WORKER_ENV))
-    return Client(cluster)
+    with dask.config.set(EMBEDDED_CONFIG):
+        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0",
+                               silence_logs=logging.ERROR, env=dict(WORKER_ENV))
+    with cluster, Client(cluster) as client:
+        yield client
 
 
 def prepare_workers(client, setup: StressSetup, monitor) -> None:
