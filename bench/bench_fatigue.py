@@ -33,9 +33,17 @@ best of each (a shared VM's per-core speed swings between runs).
     python bench/bench_fatigue.py --quick    # 1,000 hotspots x 20,000 samples
     python bench/bench_fatigue.py --quick --hotspots 2000   # issue 17's rough load: 2,000 x 20,000
     python bench/bench_fatigue.py --quick --hotspots 2000 --workload rough --repeats 3   # that load alone, best of 3
+    python bench/bench_fatigue.py --quick --hotspots 2000 --workload rough --repeats 3 --before 16c5fde
+
+``--before COMMIT`` also times StreamingRainflow as it was at COMMIT (bogie_fatigue and
+bogie_common of that commit, ``code_at.package_at``) in the same turns as today's, 1 thread
+and every core, blocks of 100 and 1,000, and checks that its damage is today's bit for bit.
 """
 import argparse
+import importlib
 import os
+import subprocess
+import sys
 import threading
 import time
 
@@ -80,14 +88,29 @@ def model():
                                mean_stress.MeanStressCorrection("goodman", sut=490e6))
 
 
-def ours(forces, unit, block, fm, threads, dtype=np.float64):
+def streaming_rainflow_at(commit):
+    """``StreamingRainflow`` of bogie_fatigue at ``commit``, with bogie_common of that commit
+    (its absolute imports of bogie_common are pointed at the old copy while it is imported)."""
+    from code_at import package_at
+    common = package_at(commit, "ros_ws/src/bogie_common", "bogie_common")
+    threads_module = importlib.import_module(f"{common.__name__}.channel_threads")
+    saved = {k: sys.modules[k] for k in ("bogie_common", "bogie_common.channel_threads")}
+    sys.modules.update({"bogie_common": common, "bogie_common.channel_threads": threads_module})
+    try:
+        fatigue = package_at(commit, "ros_ws/src/bogie_fatigue", "bogie_fatigue")
+        return importlib.import_module(f"{fatigue.__name__}.rainflow").StreamingRainflow
+    finally:
+        sys.modules.update(saved)
+
+
+def ours(forces, unit, block, fm, threads, dtype=np.float64, counter_class=StreamingRainflow):
     """Push the stress in blocks; returns (seconds in push, counter).
 
     The stress is generated in chunks of 1,000 rows whatever the block size (BLAS results
     depend in the last bit on the matrix shape), so every run counts the same numbers;
     ``dtype`` float32: the stress rounded to float32 (off the clock) and pushed as such.
     """
-    counter = StreamingRainflow(unit.shape[1], model=fm, threads=threads)
+    counter = counter_class(unit.shape[1], model=fm, threads=threads)
     busy = 0.0
     for part in stress_blocks(forces, unit, block, dtype):
         t = time.perf_counter()
@@ -106,17 +129,20 @@ def stress_blocks(forces, unit, block, dtype=np.float64):
 
 
 class KernelClock:
-    """CPU time spent inside the compiled kernels of a push (they hold no GIL), per thread:
-    wraps ``_kernel.scan_reversals`` and ``_kernel.serve_events`` (the module attributes the
-    counter calls) while the ``with`` block runs (``by_kernel``: the same CPU per kernel, all
-    threads). ``calls`` counts the wrapped calls and
-    ``clock_s`` is the CPU cost of one reading of the clock (a system call on some VMs):
-    each call's two readings put about one reading's cost inside and one outside."""
+    """CPU time spent inside the compiled kernel of a push (it holds no GIL once called), per
+    thread: wraps ``_kernel.count_block`` (the module attribute every thread of a push calls)
+    while the ``with`` block runs; ``by_kernel``: the same CPU by the call's phases, all threads
+    ("scan", "count": a push with a ``check`` runs them in two calls; "scan+count": one). The
+    time of a call includes numba's dispatch of its arguments (which holds the GIL).
+    ``calls`` counts the wrapped calls and ``clock_s`` is the CPU cost of one reading of the
+    clock (a system call on some VMs): each call's two readings put about one reading's cost
+    inside and one outside."""
 
-    KERNELS = ("scan_reversals", "serve_events")
+    KERNELS = ("count_block",)
+    PHASES = {_kernel.SCAN: "scan", _kernel.COUNT: "count", _kernel.SCAN | _kernel.COUNT: "scan+count"}
 
     def __enter__(self):
-        self.seconds, self.calls, self.by_kernel = {}, 0, dict.fromkeys(self.KERNELS, 0.0)
+        self.seconds, self.calls, self.by_kernel = {}, 0, dict.fromkeys(self.PHASES.values(), 0.0)
         t = time.thread_time()
         for _ in range(1000):
             time.thread_time()
@@ -127,15 +153,13 @@ class KernelClock:
         return self
 
     def _timed(self, fn):
-        name = fn.__name__
-
         def timed(*args):
             t = time.thread_time()
             out = fn(*args)
             dt = time.thread_time() - t
             key = threading.get_ident()
             self.seconds[key] = self.seconds.get(key, 0.0) + dt
-            self.by_kernel[name] += dt
+            self.by_kernel[self.PHASES[args[0]]] += dt
             self.calls += 1
             return out
         return timed
@@ -173,13 +197,14 @@ def serial_fraction(forces, unit, block, fm, through_monitor):
 
 
 def phase_cpu(forces, unit, block, fm):
-    """Where one thread's CPU goes in a push, in ns per hotspot-sample (thread_time): the scan
-    (``scan_reversals``: reversals listed as events, values checked), the counting of the
-    events (``serve_events`` of a counter without a model), the damage of the closed cycles
-    (``serve_events`` with the model less without: buffering the cycles, S-N, mean stress,
-    exp/log, compensated sums) and the rest (Python, outside the kernels); also the events
-    and closed cycles per sample, and the counting's cost per event and the damage's per
-    closed cycle."""
+    """Where one thread's CPU goes in a push, in ns per hotspot-sample (thread_time), the
+    phases apart (pushes with a ``check``, which run the scan and the counting in two calls):
+    the scan (``scan_reversals``: reversals listed as events, values checked), the counting
+    of the events (``serve_events`` of a counter without a model), the damage of the closed
+    cycles (``serve_events`` with the model less without: buffering the cycles, S-N, mean
+    stress, exp/log, compensated sums) and the rest (Python, outside the kernels: that of a
+    push in two calls); also the events and closed cycles per sample, and the counting's cost
+    per event and the damage's per closed cycle."""
     n_hot = unit.shape[1]
     out = {}
     for label, model in (("with model", fm), ("without", None)):
@@ -188,15 +213,15 @@ def phase_cpu(forces, unit, block, fm):
         with KernelClock() as clock:
             for part in stress_blocks(forces, unit, block):
                 t = time.thread_time()
-                counter.push(part)
+                counter.push(part, check=lambda peak: None)
                 cpu += time.thread_time() - t
-                events += sum(shard.nev for shard in counter._shards)
+                events += int(counter._nev.sum())
         out[label] = cpu, dict(clock.by_kernel), events, counter.cycles_counted.sum()
     samples = n_hot * forces.shape[0]
     cpu, kernels, events, cycles = out["with model"]
-    count_only = out["without"][1]["serve_events"]
-    damage_s = kernels["serve_events"] - count_only
-    phases = {"scan": kernels["scan_reversals"], "count": count_only, "damage": damage_s,
+    count_only = out["without"][1]["count"]
+    damage_s = kernels["count"] - count_only
+    phases = {"scan": kernels["scan"], "count": count_only, "damage": damage_s,
               "outside": cpu - sum(kernels.values())}
     return ({k: 1e9 * v / samples for k, v in phases.items()}, events / samples, cycles / samples,
             1e9 * count_only / events, 1e9 * damage_s / cycles)
@@ -262,14 +287,15 @@ def peer_rainflow(x, fm):
     return fm.damage(rows)
 
 
-def warm_up(fm):
-    c = StreamingRainflow(2, model=fm)
-    c.push(np.random.default_rng(0).standard_normal((200, 2)) * 1e8)
+def warm_up(fm, counter_class=StreamingRainflow):
+    for threads in (1, 2):
+        c = counter_class(2000, model=fm, threads=threads)
+        c.push(np.random.default_rng(0).standard_normal((200, 2000)) * 1e8)
 
 
-def run_workload(title, forces, n_hot, n_peer, fm, rng, threads, repeats):
-    """Time ours (1 thread and ``threads``, best of ``repeats``) and the peers on one force set;
-    print the table."""
+def run_workload(title, forces, n_hot, n_peer, fm, rng, threads, repeats, before=None):
+    """Time ours (1 thread and ``threads``, best of ``repeats``; ``before``: (commit, its
+    StreamingRainflow) in the same turns) and the peers on one force set; print the table."""
     n_samp = forces.shape[0]
     unit = rng.uniform(-1.0, 1.0, (6, n_hot)) * 300e6 / (6 * np.abs(forces).max())     # Pa per N
     load0 = os.getloadavg()[0]
@@ -281,8 +307,13 @@ def run_workload(title, forces, n_hot, n_peer, fm, rng, threads, repeats):
             for t in sorted({1, threads}):      # in turn, so that both see the same machine
                 busy, counters[block, t] = ours(forces, unit, block, fm, t)
                 rate[block, t] = max(rate.get((block, t), 0.0), n_hot * n_samp / busy)
+                if before:
+                    busy, counters["before", block, t] = ours(forces, unit, block, fm, t, counter_class=before[1])
+                    rate["before", block, t] = max(rate.get(("before", block, t), 0.0), n_hot * n_samp / busy)
         for t in sorted({1, threads}):
             rows.append((f"bogie_fatigue StreamingRainflow, {t} thr.", f"{block}", rate[block, t], n_hot, None))
+            if before:
+                rows.append((f"  same at {before[0]}, {t} thr.", f"{block}", rate["before", block, t], n_hot, None))
     ref = counters[1000, 1]
     for key, counter in counters.items():
         assert np.array_equal(counter.damage_with_residue, ref.damage_with_residue), f"{key} changed the damage"
@@ -334,7 +365,8 @@ def run_workload(title, forces, n_hot, n_peer, fm, rng, threads, repeats):
           f"({8 * ref.residue_lengths().mean():.0f} bytes of residue in use on average), plus "
           f"{counters[100, 1].scratch_bytes() / n_hot:.0f} / {ref.scratch_bytes() / n_hot:.0f} bytes of working "
           f"memory for blocks of 100 / 1000 samples (1 thread)")
-    print(f"damage bit-identical on 1 and {threads} threads, blocks of 100 and 1000: yes")
+    print(f"damage bit-identical on 1 and {threads} threads, blocks of 100 and 1000: yes"
+          + (f" (and to {before[0]}'s)" if before else ""))
     print(f"the node's default model ({node_model.sn.description}; Goodman): cycles below the endurance limit "
           f"add no damage and skip the damage passes; "
           f"{rate['node model', threads] / rate[1000, threads]:.2f}x the benchmark model's rate on {threads} threads")
@@ -362,6 +394,11 @@ def run_workload(title, forces, n_hot, n_peer, fm, rng, threads, repeats):
                   f"{100 * waiting:.0f} % of the wall not covered by the busiest thread's CPU (waiting); "
                   f"load {os.getloadavg()[0]:.2f}")
     for block in (100, 1000):
+        if before:
+            print(f"blocks of {block}: today / {before[0]}: 1 thread {rate[block, 1] / rate['before', block, 1]:.2f}x, "
+                  f"{threads} threads {rate[block, threads] / rate['before', block, threads]:.2f}x; {before[0]}'s "
+                  f"1 -> {threads} threads {rate['before', block, threads] / rate['before', block, 1]:.2f}x")
+    for block in (100, 1000):
         best = rate[block, threads]
         scaling = best / rate[block, 1]
         print(f"blocks of {block}: 1 -> {threads} threads {scaling:.2f}x"
@@ -384,6 +421,7 @@ def main():
     ap.add_argument("--workload", choices=("both", "simulated", "rough"), default="both",
                     help="force sets to run (rough: issue 17's load)")
     ap.add_argument("--repeats", type=int, default=1, help="runs of each configuration of ours; the best is kept")
+    ap.add_argument("--before", metavar="COMMIT", help="also time StreamingRainflow at COMMIT, in the same turns")
     args = ap.parse_args()
     n_hot = args.hotspots or (1000 if args.quick else 10_000)
     n_samp = args.samples or (20_000 if args.quick else 100_000)
@@ -391,13 +429,20 @@ def main():
     rng = np.random.default_rng(42)
     fm = model()
     warm_up(fm)
+    before = None
+    if args.before:
+        try:
+            before = (args.before, streaming_rainflow_at(args.before))
+            warm_up(fm, before[1])      # (its kernels compiled here: a fresh copy has no numba cache)
+        except (OSError, subprocess.CalledProcessError) as exc:
+            print(f"--before {args.before}: git archive failed ({exc}); not timed")
     print(f"fatigue model: {fm.sn.description}; Goodman")
     if args.workload in ("both", "simulated"):
         run_workload("simulated forces (bogie_dynamics, FRA 4, 80 km/h, 10 kHz)", simulated_forces(n_samp), n_hot,
-                     n_peer, fm, rng, args.threads, args.repeats)
+                     n_peer, fm, rng, args.threads, args.repeats, before)
     if args.workload in ("both", "rough"):
         run_workload("rough forces (band-limited noise, 1 kHz)", rough_forces(n_samp, rng), n_hot, n_peer, fm, rng,
-                     args.threads, args.repeats)
+                     args.threads, args.repeats, before)
     print("\nfatpack bins the signal into k intervals before counting (hysteresis filter), so its ranges, and its "
           "damage, differ slightly; pyLife and rainflow count the exact signal.")
 

@@ -16,12 +16,14 @@ machine busy with other work (a worker waiting for a core) the call costs at mos
 what one thread would, never the scheduler's delay. Small jobs (less than
 ``MIN_ITEMS_PER_THREAD`` channel-samples per shard) run the shards one after the other in
 the calling thread: a hand-over to a worker costs tens of microseconds.
-``run_phases`` runs two functions on every shard, the second once the first is done on all
-(a kernel that checks a block, then one that changes state), in one hand-over per worker:
-the threads take the shards of a phase one at a time (``phase_shards`` gives several per
-thread for wide channel sets), so a late or descheduled thread holds back one shard, not a
-share; a thread that waits for the others polls without the GIL for SPIN_SECONDS before it
-sleeps (waking a sleeping thread's idle virtual CPU is the slow part of a hand-over on a VM).
+``run_shared`` runs a compiled job in the calling thread and on a crew of worker threads at
+once, each thread's part one call that holds no GIL: the job shares its items out itself
+(``claim`` an item, ``wait_for`` the others' items: a kernel that checks a block on every
+shard, then one that changes state), so a late or descheduled thread holds back at most the
+item it runs (``phase_shards`` gives several per thread for wide channel sets), and no
+Python runs between the phases. A worker polls for the next job without the GIL for
+CREW_SPIN_SECONDS before it sleeps (waking a sleeping thread's idle virtual CPU is the slow
+part of a hand-over on a VM).
 ``channel_array`` gives per-channel arrays that start at a cache line, so shards whose
 bounds are multiples of ``ALIGN_CHANNELS`` never write the same line (false sharing).
 """
@@ -57,13 +59,13 @@ MIN_ITEMS_PER_THREAD = 1 << 16
 #: and 1,024 channels is a tile of the rainflow scan (2,000 hotspots: one shard per thread).
 SHARDS_PER_THREAD = 4
 MIN_SHARD_CHANNELS = 1024
-#: A thread of ``run_phases`` that waits for the others polls, without the GIL, this long
-#: before it sleeps: a sleeping thread's core goes idle, and on a virtual machine waking an
-#: idle virtual CPU costs tens to hundreds of microseconds (the host schedules it again). It
-#: polls in SPIN_ROUNDS rounds with a ``sched_yield`` after each, so that on a busy machine a
-#: thread waiting for this core (the one it waits for, say) gets it.
-SPIN_SECONDS = 100e-6
-SPIN_ROUNDS = 10
+#: A worker of ``ChannelPool.run_shared`` polls for the next job, without the GIL, this long
+#: after one before it sleeps until posted: a sleeping thread's core goes idle, and on a
+#: virtual machine waking an idle virtual CPU costs tens to hundreds of microseconds (the
+#: host schedules it again). Pushes of blocks of 100-200 samples come every 10-20 ms in the
+#: live graph (0.5-1 % of a core polled) and back to back in a batch run. Polls yield the core
+#: now and then (``sched_yield``), so that on a busy machine a thread waiting for it gets it.
+CREW_SPIN_SECONDS = 100e-6
 
 _executors: dict[int, ThreadPoolExecutor] = {}
 _executors_lock = threading.Lock()
@@ -134,29 +136,163 @@ def _pause(typingctx):
     return types.void(), codegen
 
 
+@intrinsic
+def _fetch_add(typingctx, array, index, value):
+    """``array[index] += value`` (int64) as one atomic step; returns the value before."""
+    def codegen(context, builder, signature, args):
+        data = context.make_array(signature.args[0])(context, builder, args[0]).data
+        return builder.atomic_rmw("add", builder.gep(data, [args[1]]), args[2], "seq_cst")
+    return types.int64(array, types.intp, types.int64), codegen
+
+
+@intrinsic
+def _store_release(typingctx, array, index, value):
+    """``array[index] = value`` (int64) by an atomic store (release): what this thread wrote
+    before is visible to a thread that reads the value with ``_load_acquire``."""
+    def codegen(context, builder, signature, args):
+        data = context.make_array(signature.args[0])(context, builder, args[0]).data
+        builder.store_atomic(args[2], builder.gep(data, [args[1]]), "release", 8)
+        return context.get_dummy_value()
+    return types.void(array, types.intp, types.int64), codegen
+
+
+def _libc(builder, name, values):
+    """Call the C library's ``int name(int, ...)`` for its effect (resolved by name when the
+    compiled code is loaded, so that numba's on-disk cache keeps it)."""
+    i32 = ir.IntType(32)
+    fn = cgutils.get_or_insert_function(builder.module, ir.FunctionType(i32, [i32] * len(values)), name)
+    builder.call(fn, [builder.trunc(v, i32) for v in values])
+
+
+@intrinsic
+def _sched_yield(typingctx):
+    """``sched_yield()``: another thread waiting for this core runs first."""
+    def codegen(context, builder, signature, args):
+        _libc(builder, "sched_yield", [])
+        return context.get_dummy_value()
+    return types.void(), codegen
+
+
+@intrinsic
+def _usleep(typingctx, microseconds):
+    """``usleep(microseconds)``."""
+    def codegen(context, builder, signature, args):
+        _libc(builder, "usleep", args)
+        return context.get_dummy_value()
+    return types.void(types.int64), codegen
+
+
+#: ``wait_for`` yields the core every YIELD_POLLS polls, and after SLEEP_POLLS polls sleeps
+#: SLEEP_US at a time (a thread it waits for that lost its core gets it back).
+YIELD_POLLS = 64
+SLEEP_POLLS = 1 << 16
+SLEEP_US = 50
+
+
 @njit(cache=True, nogil=True)
 def _spin_until(signal, index, target, spins):
-    """Whether ``signal[index] >= target`` within ``spins`` polls (GIL released)."""
-    for _ in range(spins):
+    """Whether ``signal[index] >= target`` within ``spins`` polls (GIL released; the core is
+    yielded every YIELD_POLLS polls)."""
+    for k in range(spins):
         if _load_acquire(signal, index) >= target:
             return True
         _pause()
+        if k % YIELD_POLLS == YIELD_POLLS - 1:
+            _sched_yield()
     return _load_acquire(signal, index) >= target
 
 
+@njit(cache=True, nogil=True, error_model="numpy")
+def claim(counter, index):
+    """The next item of a job shared out by threads: ``counter[index]`` before it is raised
+    by one (atomically: each item goes to exactly one thread)."""
+    return _fetch_add(counter, index, 1)
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def wait_for(counter, index, target):
+    """Until ``counter[index] >= target`` (items finished by other threads): polls, yielding
+    the core now and then, and sleeps SLEEP_US at a time after SLEEP_POLLS polls."""
+    k = 0
+    while _load_acquire(counter, index) < target:
+        _pause()
+        k += 1
+        if k >= SLEEP_POLLS:
+            _usleep(SLEEP_US)
+        elif k % YIELD_POLLS == 0:
+            _sched_yield()
+
+
 _spins_per_second: list[float] = []
+_NO_BOARD = np.zeros(1, dtype=np.int64)     # the board of a job run without a crew
 
 
-def _spin_budget() -> int:
-    """Polls of ``_spin_until`` in one round, SPIN_SECONDS / SPIN_ROUNDS (measured once per
-    process: a pause lasts from a few to 150 cycles, by CPU)."""
+def _spin_budget(seconds: float) -> int:
+    """Polls of ``_spin_until`` in ``seconds`` (measured once per process: a pause lasts from a
+    few to 150 cycles, by CPU)."""
     if not _spins_per_second:
         never = np.zeros(1, dtype=np.int64)
         _spin_until(never, 0, 1, 10)
         t = time.perf_counter()
         _spin_until(never, 0, 1, 20_000)
         _spins_per_second.append(20_000 / max(time.perf_counter() - t, 1e-6))
-    return max(1, int(SPIN_SECONDS / SPIN_ROUNDS * _spins_per_second[0]))
+    return max(1, int(seconds * _spins_per_second[0]))
+
+
+class _Crew:
+    """Worker threads that join compiled jobs of the calling thread (``ChannelPool.run_shared``).
+
+    A worker runs ``job(slot, board, generation)`` for each job posted, then polls ``board[0]``
+    without the GIL for CREW_SPIN_SECONDS (yielding the core now and then), where the job's
+    compiled code publishes its generation as it starts, and after that sleeps until the next
+    post. A job shares its work out by itself (``claim``): the caller's thread does all of it
+    if no worker comes, so a worker that is late, busy or asleep costs nothing but its help.
+    One job at a time (``lock``)."""
+
+    def __init__(self, workers: int):
+        self.board = np.zeros(CACHE_LINE_BYTES // 8, dtype=np.int64)   # [0]: the generation running
+        self.generation = 0
+        self.job: Callable | None = None
+        self.lock = threading.Lock()
+        self.posted = threading.Condition()
+        self.sleeping = 0
+        self.errors: list[BaseException] = []
+        for slot in range(1, workers + 1):
+            threading.Thread(target=self._work, args=(slot,), name=f"bogie-crew-{slot}", daemon=True).start()
+
+    def post(self, job: Callable) -> int:
+        """Make ``job`` the one the workers run next; returns its generation."""
+        with self.posted:
+            self.generation += 1
+            self.job = job
+            if self.sleeping:
+                self.posted.notify_all()
+            return self.generation
+
+    def _work(self, slot: int) -> None:
+        done, spins = 0, _spin_budget(CREW_SPIN_SECONDS)
+        while True:
+            if not _spin_until(self.board, 0, done + 1, spins):
+                with self.posted:
+                    self.sleeping += 1
+                    self.posted.wait_for(lambda: self.generation > done)
+                    self.sleeping -= 1
+            with self.posted:
+                job, done = self.job, self.generation
+            try:
+                job(slot, self.board, done)
+            except BaseException as exc:   # noqa: BLE001 - the caller's thread does the work without it
+                self.errors.append(exc)
+
+
+_crews: dict[int, _Crew] = {}
+
+
+def _crew(workers: int) -> _Crew:
+    with _executors_lock:
+        if workers not in _crews:
+            _crews[workers] = _Crew(workers)
+        return _crews[workers]
 
 
 def _executor(workers: int) -> ThreadPoolExecutor:
@@ -201,8 +337,31 @@ class ChannelPool:
             raise error
         return results
 
+    def run_shared(self, job: Callable, work: int):
+        """``job(0, board, generation)`` in the calling thread, joined by up to ``threads - 1``
+        workers running ``job(slot, board, generation)`` (slots 1, 2, ...) when ``work``
+        (channel-samples) gives each thread at least MIN_ITEMS_PER_THREAD; returns what the
+        calling thread's call returned.
+
+        ``job`` is compiled code (it holds no GIL) that shares its items out itself (``claim``,
+        ``wait_for``), so that the calling thread's call does every item no worker took and
+        returns once all are done, and that writes ``generation`` to ``board[0]`` (with
+        ``_store_release``) as it starts in slot 0: a worker polling the board (it does for
+        CREW_SPIN_SECONDS after a job) then joins within microseconds. A worker that comes
+        after the calling thread's call returned must find nothing left to do.
+        """
+        if self.threads < 2 or work < MIN_ITEMS_PER_THREAD * self.threads:
+            return job(0, _NO_BOARD, 0)
+        crew = _crew(self.threads - 1)
+        if not crew.lock.acquire(blocking=False):      # another thread's job has the crew: alone
+            return job(0, _NO_BOARD, 0)
+        try:
+            return job(0, crew.board, crew.post(job))
+        finally:
+            crew.lock.release()
+
     def phase_shards(self, n_channels: int) -> list[tuple[int, int]]:
-        """Shards for :meth:`run_phases`: with threads, up to ``SHARDS_PER_THREAD`` per thread,
+        """Shards for :meth:`run_shared`'s jobs: with threads, up to ``SHARDS_PER_THREAD`` per thread,
         each at least ``MIN_SHARD_CHANNELS`` wide (see ``shard_bounds``); one thread, one shard.
 
         The threads take the shards one by one, so a thread that starts late or loses its core
@@ -211,108 +370,3 @@ class ChannelPool:
             return shard_bounds(n_channels, 1)
         per_thread = max(1, min(SHARDS_PER_THREAD, n_channels // (self.threads * MIN_SHARD_CHANNELS)))
         return shard_bounds(n_channels, self.threads * per_thread)
-
-    def run_phases(self, first: Callable, second: Callable, items: Sequence, work: int,
-                   between: Callable = lambda: None) -> None:
-        """``first(item)`` for every item, then ``between()`` in the calling thread, then
-        ``second(item)`` for every item; nothing of the second phase runs if a ``first`` or
-        ``between`` raised (the first error is re-raised once no call is running).
-
-        On threads (when ``work`` gives each thread at least MIN_ITEMS_PER_THREAD), the calling
-        thread and up to ``threads - 1`` workers take the items of a phase one at a time, the
-        next not yet taken (:class:`_Phases`): whichever thread is free takes the next item, so
-        a worker that starts late (waiting for a core) or not at all costs at most the item it
-        runs, and items of unequal cost even out. One hand-over per worker and call: the
-        workers wait between the phases for the calling thread's go.
-        """
-        threads = min(self.threads, len(items))
-        if threads < 2 or work < MIN_ITEMS_PER_THREAD * threads:
-            for item in items:
-                first(item)
-            between()
-            for item in items:
-                second(item)
-            return
-        phases = _Phases((first, second), items)
-        for _ in range(threads - 1):
-            _executor(self.threads - 1).submit(phases.help)
-        phases.lead(between)
-
-
-class _Phases:
-    """One ``run_phases`` call: its items, taken one at a time by the threads in each phase.
-
-    ``signal`` holds, per phase, the items finished (0, 1) and the go (2: 1 go, 2 cancelled),
-    changed under ``gate`` and announced by ``notify_all``; a waiting thread polls it first
-    (``_spin_until``, no GIL) and sleeps on ``gate`` only after SPIN_SECONDS."""
-
-    GO, CANCELLED = 1, 2
-
-    def __init__(self, functions: tuple[Callable, Callable], items: Sequence):
-        self.functions, self.items = functions, items
-        self.taken = [0, 0]      # per phase: items taken (the next to take)
-        self.signal = np.zeros(3, dtype=np.int64)
-        self.errors: list[BaseException] = []
-        self.gate = threading.Condition()
-
-    def _set(self, index: int, value: int) -> None:
-        with self.gate:
-            self.signal[index] = value
-            self.gate.notify_all()
-
-    def _wait(self, index: int, target: int) -> None:
-        """Until ``signal[index] >= target``: polling (yielding the core between rounds), then
-        asleep on the gate."""
-        budget = _spin_budget()
-        for _ in range(SPIN_ROUNDS):
-            if _spin_until(self.signal, index, target, budget):
-                return
-            os.sched_yield()
-        with self.gate:
-            self.gate.wait_for(lambda: self.signal[index] >= target)
-
-    def _serve(self, phase: int) -> None:
-        """Run the items of ``phase`` no thread has taken yet, one at a time, until none is left."""
-        function, n = self.functions[phase], len(self.items)
-        while True:
-            with self.gate:
-                k = self.taken[phase]
-                if k == n:
-                    return
-                self.taken[phase] = k + 1
-            try:
-                function(self.items[k])
-            except BaseException as exc:   # noqa: BLE001 - the calling thread re-raises it
-                with self.gate:
-                    self.errors.append(exc)
-            with self.gate:
-                self.signal[phase] += 1
-                if self.signal[phase] == n:
-                    self.gate.notify_all()
-
-    def help(self) -> None:
-        """A worker's part: items of the first phase, then, after the go, of the second (a
-        worker that starts after the call has finished finds nothing left to take)."""
-        self._serve(0)
-        self._wait(2, self.GO)
-        if self.signal[2] == self.GO:
-            self._serve(1)
-
-    def lead(self, between: Callable) -> None:
-        """The calling thread's part: items of the first phase, the wait for the others' last,
-        ``between()``, the go, items of the second phase and the wait for its last."""
-        n = len(self.items)
-        try:
-            self._serve(0)
-            self._wait(0, n)
-            if not self.errors:
-                between()
-        except BaseException as exc:   # noqa: BLE001
-            self.errors.append(exc)
-        go = not self.errors
-        self._set(2, self.GO if go else self.CANCELLED)
-        if go:
-            self._serve(1)
-            self._wait(1, n)
-        if self.errors:
-            raise self.errors[0]

@@ -77,64 +77,6 @@ def test_shards_no_worker_started_are_run_by_the_calling_thread():
             blocker.result()
 
 
-@pytest.mark.parametrize("busy_workers", [0, 1, 2])
-def test_run_phases_runs_every_second_call_after_every_first_and_between(busy_workers):
-    # On 3 threads at once (or fewer: workers busy elsewhere hand their items back to the
-    # calling thread), each item's first call, then between() once, then each second call.
-    from bogie_common.channel_threads import _executor
-
-    release = threading.Event()
-    blockers = [_executor(2).submit(release.wait, 10.0) for _ in range(busy_workers)]
-    try:
-        pool = ChannelPool(3)
-        items = pool.shards(100)
-        log, lock = [], threading.Lock()
-        together = threading.Barrier(3, timeout=10.0)     # no busy worker: the three run at once
-
-        def note(what):
-            def call(item=None):
-                if what == "first" and not busy_workers:
-                    together.wait()
-                with lock:
-                    log.append((what, item, threading.get_ident()))
-            return call
-
-        pool.run_phases(note("first"), note("second"), items, MIN_ITEMS_PER_THREAD * len(items), note("between"))
-        kinds = [what for what, _, _ in log]
-        assert kinds == ["first"] * 3 + ["between"] + ["second"] * 3
-        assert sorted(item for what, item, _ in log if what == "second") == sorted(items)
-        assert log[3][2] == threading.get_ident()             # between() on the calling thread
-        if not busy_workers:
-            assert len({t for _, _, t in log}) == 3
-    finally:
-        release.set()
-        for blocker in blockers:
-            blocker.result()
-
-
-@pytest.mark.parametrize("failing", ["first of a worker's item", "first of the caller's item", "between"])
-def test_run_phases_runs_no_second_call_after_an_error(failing):
-    pool = ChannelPool(3)
-    items = pool.shards(100)
-    seconds = []
-
-    def first(item):
-        if (failing == "first of a worker's item" and item == items[2]) or \
-                (failing == "first of the caller's item" and item == items[0]):
-            raise RuntimeError(failing)
-
-    def between():
-        if failing == "between":
-            raise RuntimeError(failing)
-
-    with pytest.raises(RuntimeError, match=failing):
-        pool.run_phases(first, seconds.append, items, MIN_ITEMS_PER_THREAD * len(items), between)
-    assert seconds == []
-    pool.run_phases(first if failing == "between" else lambda item: None, seconds.append, items,
-                    MIN_ITEMS_PER_THREAD * len(items))       # the pool is usable after it
-    assert sorted(seconds) == sorted(items)
-
-
 @pytest.mark.parametrize("n_channels", [1, 13, 2000])
 def test_channel_arrays_start_at_a_cache_line(n_channels):
     import numpy as np
@@ -166,35 +108,6 @@ def test_phase_shards_are_several_per_thread_and_wide(threads, n_channels):
         assert min(b - a for a, b in bounds) >= MIN_SHARD_CHANNELS - ALIGN_CHANNELS
 
 
-def test_run_phases_a_slow_thread_holds_back_only_the_item_it_runs():
-    # One of the two threads is slow in its first item (it lost its core, say): the other
-    # takes every other item of the phase, and of the next phase.
-    pool = ChannelPool(2)
-    items = list(range(8))
-    ran = {"first": [], "second": []}
-    slow = []
-    lock = threading.Lock()
-
-    def note(phase):
-        def call(item):
-            with lock:
-                first_of_its_thread = phase == "first" and not slow
-                if first_of_its_thread and threading.get_ident() != caller:
-                    slow.append(item)
-                ran[phase].append((item, threading.get_ident()))
-            if slow and slow[0] == item and phase == "first":
-                threading.Event().wait(0.3)
-        return call
-
-    caller = threading.get_ident()
-    pool.run_phases(note("first"), note("second"), items, MIN_ITEMS_PER_THREAD * 2)
-    assert sorted(item for item, _ in ran["first"]) == items == sorted(item for item, _ in ran["second"])
-    if slow:      # the worker started while items were left: it ran only the slow one
-        assert [item for item, t in ran["first"] if t != caller] == slow
-    else:         # the worker started after the caller had taken every item
-        assert {t for _, t in ran["first"]} == {caller}
-
-
 def test_spin_wait_sees_another_thread_write_and_gives_up_after_its_budget():
     import time
 
@@ -203,7 +116,7 @@ def test_spin_wait_sees_another_thread_write_and_gives_up_after_its_budget():
     from bogie_common.channel_threads import _spin_budget, _spin_until
 
     signal = np.zeros(1, dtype=np.int64)
-    budget = _spin_budget()
+    budget = _spin_budget(10e-6)
     assert budget >= 1
     t = time.perf_counter()
     assert not _spin_until(signal, 0, 1, budget)       # nobody writes: it gives up
@@ -216,16 +129,68 @@ def test_spin_wait_sees_another_thread_write_and_gives_up_after_its_budget():
         writer.join()
 
 
-def test_run_phases_workers_that_wait_longer_than_the_spin_sleep_and_wake():
-    # between() outlasts the workers' polling: they fall asleep and the go wakes them.
-    pool = ChannelPool(3)
-    items = pool.shards(100)
-    seconds, lock = [], threading.Lock()
+# A compiled job for run_shared: items claimed one at a time; item k records the slot that ran
+# it; with ``hold`` slot 0's item 0 waits (10 s at most) until a worker has run an item.
+from numba import njit  # noqa: E402
 
-    def second(item):
-        with lock:
-            seconds.append(threading.get_ident())
+from bogie_common.channel_threads import _load_acquire, _store_release, _usleep, claim, wait_for  # noqa: E402
 
-    pool.run_phases(lambda item: None, second, items, MIN_ITEMS_PER_THREAD * len(items),
-                    lambda: threading.Event().wait(0.05))
-    assert len(seconds) == len(items)
+
+@njit(nogil=True)
+def _shared_job(slot, board, generation, shared, ran, hold):
+    if slot == 0:
+        _store_release(board, 0, generation)
+    n = ran.size
+    while True:
+        k = claim(shared, 0)
+        if k >= n:
+            break
+        if k == 0 and hold and slot == 0:
+            for _ in range(200_000):
+                if _load_acquire(shared, 2) > 0:
+                    break
+                _usleep(50)
+        ran[k] = slot
+        if slot > 0:
+            _store_release(shared, 2, 1)
+        claim(shared, 1)
+    if slot == 0:
+        wait_for(shared, 1, n)
+    return 7
+
+
+def _run_shared(pool, n_items, hold, work):
+    import numpy as np
+
+    shared = np.zeros(4, dtype=np.int64)
+    ran = np.full(n_items, -1, dtype=np.int64)
+    out = pool.run_shared(lambda slot, board, generation: _shared_job(slot, board, generation, shared, ran, hold),
+                          work)
+    return out, shared, ran
+
+
+@pytest.mark.parametrize("threads", [2, 3])
+def test_run_shared_workers_join_the_job_and_every_item_runs_once(threads):
+    pool = ChannelPool(threads)
+    for _ in range(3):       # the crew's workers serve job after job (polling, or woken from sleep)
+        out, shared, ran = _run_shared(pool, 16, True, MIN_ITEMS_PER_THREAD * threads)
+        assert out == 7 and shared[0] >= 16 and shared[1] == 16
+        assert ran.min() >= 0 and ran.max() < threads     # every item ran, on a slot of this pool
+        assert (ran > 0).any()                            # a worker joined (item 0 waited for it)
+        threading.Event().wait(0.01)
+
+
+def test_run_shared_runs_small_jobs_and_jobs_of_a_busy_crew_in_the_calling_thread():
+    from bogie_common.channel_threads import _crew
+
+    pool = ChannelPool(2)
+    out, _, ran = _run_shared(pool, 8, False, MIN_ITEMS_PER_THREAD * 2 - 1)      # small
+    assert out == 7 and (ran == 0).all()
+    crew = _crew(1)
+    assert crew.lock.acquire()       # another thread's job holds the crew
+    try:
+        out, _, ran = _run_shared(pool, 8, False, MIN_ITEMS_PER_THREAD * 2)
+    finally:
+        crew.lock.release()
+    assert out == 7 and (ran == 0).all()
+    assert not crew.errors

@@ -64,6 +64,7 @@ life is infinite when ``tail_infinite`` or continues with inverse slope ``k_tail
 import math
 
 import numpy as np
+from bogie_common.channel_threads import _fetch_add, _store_release, claim, wait_for
 from llvmlite import ir
 from numba import njit, types
 from numba.core import cgutils
@@ -559,6 +560,108 @@ def serve_events(last_row, last_row_index, first_index, c0, c1, start, nev, ev_a
         c = ev_at[q] & CHANNEL_BITS if q < nev else c0 + q - nev
         if (q < nev and plen[c] >= cap[c]) or plen[c] > clo_ch.size:   # room needed: the caller's job
             return q
+
+
+# ``count_block``: its phases (bits) and its verdicts on a scanned block.
+SCAN, COUNT = 1, 2
+ACCEPTED, NOT_FINITE, ABOVE_BOUND, EVENTS_OVERFLOW, UNFINISHED = 0, 1, 2, 3, 4
+# ``count_block``'s counter of items shared out by the threads: scans claimed, scans done,
+# counts claimed, counts done.
+SCANS_CLAIMED, SCANS_DONE, COUNTS_CLAIMED, COUNTS_DONE = 0, 1, 2, 3
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def block_verdict(nev, peak, ev_capacity, prev_row, start, max_abs):
+    """The verdict of ``count_block``'s scans of every shard: NOT_FINITE if one found a NaN
+    or an infinity (also in ``prev_row``, row 0 of a history, when ``start``), else
+    ABOVE_BOUND if the largest magnitude exceeds ``max_abs``, else EVENTS_OVERFLOW if a shard
+    has more events than its buffer holds, else ACCEPTED."""
+    top = 0.0
+    overflow = False
+    for k in range(nev.size):
+        if nev[k] < 0:
+            return NOT_FINITE
+        top = max(top, peak[k])
+        overflow |= nev[k] > ev_capacity
+    if start:
+        for x in prev_row:
+            if x - x != 0.0:
+                return NOT_FINITE
+            top = max(top, abs(float(x)))
+    if not top <= max_abs:
+        return ABOVE_BOUND
+    return EVENTS_OVERFLOW if overflow else ACCEPTED
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def count_block(phases, slot, board, generation, shared, block, prev_row, start, n_rows, last_row, first_index,
+                max_abs,
+                bounds, ev_at, ev_val, nev, peak, q, clo_n,
+                dscr, pool_v, pool_i, offset, cap, plen, top_v, top_i, dirn, v, Y, start_i,
+                counted, maxrng, half_at_start,
+                keep, record, clo_ch, clo_r, clo_m, clo_w, clo_s, clo_i, damage_here, m, dsum, dcomp):
+    """One thread's part of counting a block over shards of channels (``bounds``: shard k is
+    channels ``bounds[k]..bounds[k+1]-1``), the threads in one call each
+    (``ChannelPool.run_shared``; ``slot`` 0 the calling thread, which publishes ``generation``
+    on ``board`` as it starts), every item taken by whichever thread claims it first from
+    ``shared`` (int64 counters, zeros at the start: see SCANS_CLAIMED...), so the result does
+    not depend on which thread ran what.
+
+    With ``phases & SCAN``: ``scan_reversals`` of every shard of ``block`` (``prev_row`` the row
+    before it: ``nev[k]`` events in row k of ``ev_at``/``ev_val``, largest magnitude
+    ``peak[k]``, ``q[k]`` = 0), then, once all are scanned, the ``block_verdict``; anything but
+    ACCEPTED returns it with nothing of the state changed. With ``phases & COUNT`` (after an
+    accepted scan, or alone after the caller's checks): every shard's events from item
+    ``q[k]`` by ``serve_events`` (``n_rows`` rows from global index ``first_index``, the last
+    ``last_row``; ``q[k]``: where it stopped, ``clo_n[k]`` the closures it left in its row of
+    the closure buffers), a first block (``start``) first setting each channel's state to its
+    first sample ``prev_row``; the calling thread returns once every shard is done. Returns
+    the scan's verdict if it refused the block, else (in slot 0) UNFINISHED if a shard stopped
+    (``q[k]``: a channel's pool full, or its closures more than the buffer holds) or left
+    closures to take (``clo_n[k]``), else ACCEPTED.
+    """
+    if slot == 0:
+        _store_release(board, 0, generation)
+    n_shards = bounds.size - 1
+    if phases & SCAN:
+        while True:
+            k = claim(shared, SCANS_CLAIMED)
+            if k >= n_shards:
+                break
+            nev[k] = scan_reversals(block, bounds[k], bounds[k + 1], prev_row, dirn, dscr, ev_at[k], ev_val[k],
+                                    peak[k:k + 1])
+            q[k] = 0
+            _fetch_add(shared, SCANS_DONE, 1)
+        wait_for(shared, SCANS_DONE, n_shards)
+        verdict = block_verdict(nev, peak, ev_at.shape[1], prev_row, start, max_abs)
+        if verdict != ACCEPTED:
+            return verdict
+    if phases & COUNT:
+        while True:
+            k = claim(shared, COUNTS_CLAIMED)
+            if k >= n_shards:
+                break
+            c0, c1 = bounds[k], bounds[k + 1]
+            if start:      # every channel starts at its first sample (the starting point S)
+                for c in range(c0, c1):
+                    top_v[c] = prev_row[c]
+                    top_i[c] = 0
+                    dirn[c] = SINGLE
+                    v[c] = prev_row[c]
+                    Y[c] = -1.0
+                    start_i[c] = 0
+            if n_rows and q[k] < nev[k] + c1 - c0:
+                q[k] = serve_events(last_row, n_rows - 1, first_index, c0, c1, q[k], nev[k], ev_at[k], ev_val[k],
+                                    dscr, pool_v, pool_i, offset, cap, plen, top_v, top_i, dirn, v, Y, start_i,
+                                    counted, maxrng, half_at_start, keep, record, clo_ch[k], clo_r[k], clo_m[k],
+                                    clo_w[k], clo_s[k], clo_i[k], clo_n[k:k + 1], damage_here, m, dsum, dcomp)
+            _fetch_add(shared, COUNTS_DONE, 1)
+        if slot == 0:
+            wait_for(shared, COUNTS_DONE, n_shards)
+            for k in range(n_shards):
+                if clo_n[k] or (n_rows and q[k] < nev[k] + bounds[k + 1] - bounds[k]):
+                    return UNFINISHED
+    return ACCEPTED
 
 
 DAMAGE_CHUNK = 1024   # closed cycles per pass of add_damage (its scratch stays in L1)

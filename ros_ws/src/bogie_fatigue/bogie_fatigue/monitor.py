@@ -172,7 +172,10 @@ class FatigueMonitor:
         ``stamp_ns``: time of the first sample; ``distance_m``/``speed_m_s`` at the first sample.
         The values are checked from the largest |stress| that the counting kernel's first pass
         finds (``StreamingRainflow.push``/``push_source`` with ``check``: on the kernel's
-        threads, no pass of its own), before anything changes, by the same rules.
+        threads, no pass of its own), before anything changes, by the same rules. For samples,
+        the rules that do not need the values are tried first, and the kernel itself refuses a
+        block beyond the plausibility bound (``push`` with ``max_abs``), so that a good block is
+        scanned and counted in one hand-over to the threads; a refused one is judged then.
         """
         source = _is_source(data_pa)
         data = data_pa if source else _samples(data_pa)
@@ -193,7 +196,10 @@ class FatigueMonitor:
             if source:
                 stream.push_source(data, check)
             else:
-                stream.push(data.reshape(n, n_hotspots), check)
+                rules = (block, hotspots, data, n_samples, sample_period_s, speed_m_s, distance_m)
+                # a block a later rule refuses is judged on its values first (they come first)
+                checked.append(self._checked(*rules, tentative=True) or self._checked(*rules))
+                stream.push(data.reshape(n, n_hotspots), check, max_abs=self.max_abs_stress_pa)
         except ResidueOverflowError as exc:
             self._reject("residue_overflow", f"block {checked[0][0]}: {exc}")
         block, hotspots, _, verdict = checked[0]
@@ -256,12 +262,15 @@ class FatigueMonitor:
         return True
 
     def _checked(self, block, hotspots, data_pa, n_samples, sample_period_s, speed_m_s=0.0, distance_m=0.0,
-                 peak=None):
+                 peak=None, tentative=False):
         """The input rules of :meth:`accept`, all but the residue's: (block id, hotspots,
         samples (n_samples, n_hotspots), stream verdict), or BlockRejected (a refused
         sequence moves its stream's bookkeeping on, as the tracker's rules say). For a stress
         source ``data_pa``, ``peak`` is its largest |stress| (NaN if not finite; the samples
-        returned are None): its values are formed only to say why they are refused."""
+        returned are None): its values are formed only to say why they are refused.
+        ``tentative`` (samples): the rule on the values is left to the counter (``push`` with
+        ``max_abs``), and None is returned, with nothing changed, where a rule after it
+        (speed, sequence) would refuse the block: which rule refuses it depends on its values."""
         if not isinstance(block, BlockId):
             block = BlockId("", "", int(block))
         if not isinstance(hotspots, Hotspots) and self.hotspots is not None and self.hotspots.carried_by(*hotspots):
@@ -288,6 +297,10 @@ class FatigueMonitor:
             self._reject("non_finite", f"block {block}: speed/distance not finite")
         if not source:
             data = data.reshape(n, len(hotspots))
+            if tentative:
+                verdict = self.tracker.check(block)
+                return (block, hotspots, data, verdict) if verdict.accepted and abs(speed_m_s) <= MAX_SPEED_M_S \
+                    else None
             if peak is None:
                 peak = float(np.abs(data).max()) if data.size else 0.0
         if not (math.isfinite(peak) and peak <= self.max_abs_stress_pa):     # one reduction for a good block

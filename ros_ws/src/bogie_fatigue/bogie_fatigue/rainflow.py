@@ -170,12 +170,23 @@ class StreamingRainflow:
         self._dscr = channel_array(n_channels)
         self._last_row = channel_array(n_channels)      # of a stress source's block (push_source)
         self._pool = ChannelPool(threads)
-        self._shards = [_Shard(c0, c1, self.record_cycles) for c0, c1 in self._pool.phase_shards(n_channels)]
+        self._shards = self._pool.phase_shards(n_channels)         # (c0, c1) of each shard
+        self._bounds = np.array([c0 for c0, _ in self._shards] + [n_channels], dtype=np.int64)
+        width = max(c1 - c0 for c0, c1 in self._shards)
+        n_shards = len(self._shards)
+        self._ev_at = np.zeros((n_shards, 4 * width), dtype=np.int64)   # row k: shard k's events
+        self._ev_val = np.zeros(self._ev_at.shape)
+        self._nev, self._q, self._clo_n = (np.zeros(n_shards, dtype=np.int64) for _ in range(3))
+        self._peak = np.zeros(n_shards)
+        self._allocate_closures(int(np.clip(16 * width, 4096, 1 << 15)))
+        python_takes = self.record_cycles or self._KEEP_CLOSURES     # closed cycles taken by _take_closures
+        self._keep = model is not None or python_takes
+        self._damage_here = model is not None and not python_takes   # added inside the kernel
         self.n_samples = 0
         self._records = [[] for _ in range(n_channels)] if self.record_cycles else None
 
     # ------------------------------------------------------------------ input
-    def push(self, block, check=None):
+    def push(self, block, check=None, max_abs=None):
         """Count the samples of ``block`` (n_samples, n_channels); finite values only.
 
         A block holding a NaN or an infinity raises ValueError and changes nothing.
@@ -186,7 +197,10 @@ class StreamingRainflow:
         ``check``: called with the largest |value| of the block (NaN if it holds a NaN or an
         infinity), found by the counting kernel's first pass (on the shards' threads, no pass
         of its own over the block), before anything changes; whatever it raises stops the
-        push with nothing changed (the fatigue monitor's input rules).
+        push with nothing changed (the fatigue monitor's input rules). With ``max_abs``,
+        ``check`` is called only for a block that holds a NaN or an infinity or a magnitude
+        above ``max_abs``: a good block is then scanned and counted in one hand-over to the
+        threads, with no Python between (see :meth:`_count_rows`).
         """
         block = np.asarray(block)
         block = np.ascontiguousarray(block, dtype=np.float32 if block.dtype == np.float32 else np.float64)
@@ -196,7 +210,7 @@ class StreamingRainflow:
             if check is not None:
                 check(0.0)
             return
-        self._feed(block, self.n_samples, check, self._check_residue_limit)
+        self._feed(block, self.n_samples, check, self._check_residue_limit, max_abs)
         self.n_samples += block.shape[0]
 
     def push_source(self, source, check=None):
@@ -251,10 +265,13 @@ class StreamingRainflow:
         """The number of threads a push may use (the shards are at most this many)."""
         return self._pool.threads
 
-    def _feed(self, block, first_index, check=None, limit=None):
+    def _feed(self, block, first_index, check=None, limit=None, max_abs=None):
         """Count ``block`` whose first row has global index ``first_index`` (:meth:`_count_rows`;
-        ``limit(block)`` may refuse it once its scan has passed, with nothing changed)."""
+        ``limit(block)`` may refuse it once its scan has passed, with nothing changed: tried
+        only when a residue could reach ``max_residue``)."""
         whole = block
+        if limit is not None and not self._may_overflow(block.shape[0]):
+            limit = None
         start = first_index == 0
         prev = block[0] if start else self._top_v
         if not start and block.dtype == np.float32:   # the kernel compares rows of one type
@@ -265,44 +282,45 @@ class StreamingRainflow:
                 block = block.astype(np.float64)
         if start:
             block, first_index = block[1:], 1
-        self._count_rows(block, prev, start, block.shape[0], block[-1] if block.shape[0] else None, first_index,
-                         check, lambda: whole, None if limit is None else lambda: limit(whole))
+        self._count_rows(block, prev, start, block.shape[0], block[-1] if block.shape[0] else prev, first_index,
+                         check, lambda: whole, None if limit is None else lambda: limit(whole), max_abs)
         self._residue_bound += block.shape[0]     # a channel stores at most one point per row
 
-    def _count_rows(self, rows, prev, start, n_rows, last_row, first_index, check, values, limit=None):
+    def _count_rows(self, rows, prev, start, n_rows, last_row, first_index, check, values, limit=None,
+                    max_abs=None):
         """Count ``rows`` (an array, or a stress source from its row ``start``), ``prev`` the row
         before them (row 0 of the history when ``start``): ``n_rows`` rows from global index
         ``first_index``, ``last_row`` their last.
 
-        Two kernel passes per shard of channels, the shards at once on the pool's threads, in
-        one hand-over (``ChannelPool.run_phases``): ``scan_reversals`` (or the source's scan)
-        reads the rows once (events, finiteness, largest magnitude) without changing the
-        state; once every shard's scan has passed, the calling thread checks (``check`` of the
-        largest |value|, a NaN or Inf raises ValueError located in ``values()``, then
-        ``limit()``), and only then ``serve_events`` serves the events (and adds the closed
-        cycles' damage; :meth:`_count`). A residue that needs more room stops its shard; the
-        pool is grown (between the threads' runs: it is repacked) and the shard goes on.
+        ``_kernel.count_block`` on the pool's threads (``ChannelPool.run_shared``), each shard
+        of channels scanned and then counted by whichever thread claims it: ``scan_reversals``
+        (or the source's scan, on the pool's threads from Python) reads the rows once (events,
+        finiteness, largest magnitude) without changing the state, and, once every shard is
+        scanned, ``serve_events`` serves the events (and adds the closed cycles' damage). The
+        checks between the two passes are the kernel's own (finite, at most ``max_abs``, events
+        within their buffers) when nothing else is asked: then the whole push is one call per
+        thread. Otherwise, or when the kernel refuses the block, the calling thread checks
+        (``check`` of the largest |value|, a NaN or Inf raises ValueError located in
+        ``values()``, then ``limit()``) and then runs the counting pass. A residue that needs
+        more room stops its shard; the pool is grown (repacked, between the threads' runs) and
+        the shard goes on (:meth:`_make_room`).
         """
-        source = not isinstance(rows, np.ndarray)
-
-        def scan(shard):
-            while True:
-                if source:
-                    shard.nev = rows.scan(int(start), shard.c0, shard.c1, prev, self._dirn, self._dscr, shard.ev_at,
-                                          shard.ev_val, self._last_row, shard.abs_max)
-                else:
-                    shard.nev = _kernel.scan_reversals(rows, shard.c0, shard.c1, prev, self._dirn, self._dscr,
-                                                       shard.ev_at, shard.ev_val, shard.abs_max)
-                if shard.nev <= shard.ev_at.size:
-                    return
-                shard.ev_at = np.zeros(max(shard.nev, 2 * shard.ev_at.size), dtype=np.int64)
-                shard.ev_val = np.zeros(shard.ev_at.size)
-
-        def between():
-            peak = math.nan if any(shard.nev < 0 for shard in self._shards) else \
-                max(float(shard.abs_max[0]) for shard in self._shards)
-            if start:       # row 0 is not scanned: it is ``prev``
-                peak = max(peak, float(np.abs(prev).max())) if np.isfinite(prev).all() else math.nan
+        work = n_rows * self.n_channels
+        array = isinstance(rows, np.ndarray)
+        block = rows if array else last_row[None, :]
+        fused = array and (check is None or max_abs is not None) and limit is None
+        bound = math.inf if max_abs is None else float(max_abs)
+        phases = _kernel.SCAN | (_kernel.COUNT if fused else 0)
+        if array:
+            verdict = self._run(phases, block, prev, start, n_rows, last_row, first_index, bound, work)
+            while verdict == _kernel.EVENTS_OVERFLOW:
+                self._grow_events(int(self._nev.max()))
+                verdict = self._run(phases, block, prev, start, n_rows, last_row, first_index, bound, work)
+        else:
+            self._scan_source(rows, start, prev, work)
+            verdict = None
+        if not (fused and verdict in (_kernel.ACCEPTED, _kernel.UNFINISHED)):     # checked here, then counted
+            peak = self._block_peak(prev, start)
             if check is not None:
                 check(peak)
             if not math.isfinite(peak):
@@ -310,59 +328,82 @@ class StreamingRainflow:
                 raise ValueError(f"block: NaN or Inf at sample {s}, channel {c}")
             if limit is not None:
                 limit()
-            if start:      # every channel starts at its first sample (the starting point S)
-                self._top_v[:] = prev
-                self._top_i[:] = 0
-                self._dirn[:] = _kernel.SINGLE
-                self._v[:] = prev
-                self._Y[:] = -1.0
-                self._start_i[:] = 0
-            for shard in self._shards:
-                shard.q = 0
+            verdict = self._run(_kernel.COUNT, block, prev, start, n_rows, last_row, first_index, bound, work)
+        while verdict == _kernel.UNFINISHED:
+            self._make_room()
+            verdict = self._run(_kernel.COUNT, block, prev, False, n_rows, last_row, first_index, math.inf, work)
 
-        def count(shard):
-            if n_rows:
-                self._count(shard, last_row, n_rows, first_index)
+    def _run(self, phases, block, prev, start, n_rows, last_row, first_index, bound, work):
+        """``_kernel.count_block`` of ``phases`` on the pool's threads; returns its verdict."""
+        args = (np.zeros(4, dtype=np.int64), block, prev, start, n_rows, last_row, first_index, bound, self._bounds,
+                self._ev_at, self._ev_val, self._nev, self._peak, self._q, self._clo_n, self._dscr, self._pool_v,
+                self._pool_i, self._offset, self._cap, self._plen, self._top_v, self._top_i, self._dirn, self._v,
+                self._Y, self._start_i, self._counted, self._maxrng, self._half_at_start, self._keep,
+                self.record_cycles, self._clo_ch, self._clo_r, self._clo_m, self._clo_w, self._clo_s, self._clo_i,
+                self._damage_here, self._m, self._dsum, self._dcomp)
 
-        work = n_rows * self.n_channels
-        self._pool.run_phases(scan, count, self._shards, work, between)
-        pending = [shard for shard in self._shards if n_rows and shard.q < shard.done]
-        while pending:       # each stopped at a turning point its channel's pool has no room for
-            channels = np.array([int(shard.ev_at[shard.q] & _kernel.CHANNEL_BITS) for shard in pending])
-            self._grow(channels, self._plen[channels] + 1)
-            self._pool.run(count, pending, work)
-            pending = [shard for shard in pending if shard.q < shard.done]
+        def job(slot, board, generation):
+            return _kernel.count_block(phases, slot, board, generation, *args)
+        return self._pool.run_shared(job, work)
 
-    def _count(self, shard, last_row, n_rows, first_index):
-        """``serve_events`` of one shard until done or a channel's pool is full (``shard.q``).
+    def _scan_source(self, source, start, prev, work):
+        """A stress source's scan of every shard (its rows from ``start``), on the pool's threads."""
+        def scan(k):
+            c0, c1 = self._shards[k]
+            self._nev[k] = source.scan(int(start), c0, c1, prev, self._dirn, self._dscr, self._ev_at[k],
+                                       self._ev_val[k], self._last_row, self._peak[k:k + 1])
+        shards = list(range(len(self._shards)))
+        while shards:        # those whose events did not fit are scanned again with more room
+            self._pool.run(scan, shards, work)
+            shards = [k for k in shards if self._nev[k] > self._ev_at.shape[1]]
+            if shards:
+                self._grow_events(int(self._nev.max()))
+        self._q[:] = 0
 
-        Closed cycles kept for their damage alone (a model, no records, no subclass's use)
-        get it inside the kernel call, without the GIL; the others are taken here.
-        """
-        clo_n = np.zeros(1, dtype=np.int64)
-        python_takes = self.record_cycles or self._KEEP_CLOSURES
-        keep = self.model is not None or python_takes
-        damage_here = self.model is not None and not python_takes
-        shard.done = shard.nev + shard.c1 - shard.c0
-        q = shard.q
-        while True:
-            q = _kernel.serve_events(last_row, n_rows - 1, first_index, shard.c0, shard.c1, q, shard.nev,
-                                     shard.ev_at, shard.ev_val, self._dscr, self._pool_v, self._pool_i, self._offset,
-                                     self._cap, self._plen, self._top_v, self._top_i, self._dirn, self._v, self._Y,
-                                     self._start_i, self._counted, self._maxrng, self._half_at_start, keep,
-                                     self.record_cycles, shard.clo_ch, shard.clo_r, shard.clo_m, shard.clo_w,
-                                     shard.clo_s, shard.clo_i, clo_n, damage_here, self._m, self._dsum, self._dcomp)
-            if clo_n[0]:
-                self._take_closures(shard, int(clo_n[0]))
-                clo_n[0] = 0
-            shard.q = q
-            if q == shard.done:
-                return
-            c = int(shard.ev_at[q] & _kernel.CHANNEL_BITS) if q < shard.nev else shard.c0 + q - shard.nev
-            if q < shard.nev and self._plen[c] >= self._cap[c]:    # the channel's pool is full
-                return
-            if self._plen[c] > shard.clo_ch.size:                   # its closures may not fit the buffer
-                shard.allocate_closures(max(int(self._plen[c]), 2 * shard.clo_ch.size))
+    def _block_peak(self, prev, start):
+        """The largest |value| of the scanned block (row 0 ``prev`` too when ``start``), NaN if
+        it holds a NaN or an infinity."""
+        if (self._nev < 0).any():
+            return math.nan
+        peak = float(self._peak.max())
+        if start:       # row 0 is not scanned: it is ``prev``
+            peak = max(peak, float(np.abs(prev).max())) if np.isfinite(prev).all() else math.nan
+        return peak
+
+    def _make_room(self):
+        """After a counting pass that left work (UNFINISHED): the closed cycles left in the
+        closure buffers taken (records, a subclass's use; :meth:`_take_closures`), and room
+        made where a shard stopped (a channel's pool full, or its closures more than the
+        buffer holds), for the pass that goes on from there."""
+        for k in np.flatnonzero(self._clo_n):
+            self._take_closures(_Shard(self, k), int(self._clo_n[k]))
+            self._clo_n[k] = 0
+        full, need = [], 0
+        for k in np.flatnonzero(self._q < self._nev + np.diff(self._bounds)):
+            q, nev = int(self._q[k]), int(self._nev[k])
+            c = int(self._ev_at[k, q] & _kernel.CHANNEL_BITS) if q < nev else int(self._bounds[k]) + q - nev
+            if q < nev and self._plen[c] >= self._cap[c]:
+                full.append(c)
+            need = max(need, int(self._plen[c]))
+        if full:
+            self._grow(np.array(full), self._plen[full] + 1)
+        if need > self._clo_ch.shape[1]:
+            self._allocate_closures(max(need, 2 * self._clo_ch.shape[1]))
+
+    def _grow_events(self, need):
+        """Room for ``need`` events in every shard's row of the event buffers (at least doubled;
+        the events held are kept)."""
+        size = max(need, 2 * self._ev_at.shape[1])
+        ev_at, ev_val = np.zeros((len(self._shards), size), dtype=np.int64), np.zeros((len(self._shards), size))
+        ev_at[:, :self._ev_at.shape[1]], ev_val[:, :self._ev_at.shape[1]] = self._ev_at, self._ev_val
+        self._ev_at, self._ev_val = ev_at, ev_val
+
+    def _allocate_closures(self, size):
+        """Closure buffers of ``size`` rows per shard (closed cycles awaiting their damage or records)."""
+        n = len(self._shards)
+        self._clo_ch = np.zeros((n, size), dtype=np.int64)
+        self._clo_r, self._clo_m, self._clo_w, self._clo_s = (np.zeros((n, size)) for _ in range(4))
+        self._clo_i = np.zeros((n, size if self.record_cycles else 0, 2), dtype=np.int64)
 
     def _take_closures(self, shard, n):
         """Damage and/or records of the first ``n`` closed cycles in a shard's closure buffer."""
@@ -496,7 +537,8 @@ class StreamingRainflow:
         """Bytes of working memory held for pushes (directions during the scan, the event
         buffers, sized by the block with the most events so far, and the buffers of closed
         cycles awaiting their damage); not part of the state."""
-        return self._dscr.nbytes + sum(shard.nbytes() for shard in self._shards)
+        return self._dscr.nbytes + sum(a.nbytes for a in (
+            self._ev_at, self._ev_val, self._clo_ch, self._clo_r, self._clo_m, self._clo_w, self._clo_s, self._clo_i))
 
     # ------------------------------------------------------------ persistence
     _STATE_KEYS = ("plen", "top_v", "top_i", "dirn", "v", "Y", "start_i", "dsum", "dcomp", "counted", "maxrng")
@@ -542,34 +584,12 @@ class StreamingRainflow:
 
 
 class _Shard:
-    """Working memory of one shard of channels ``c0..c1-1`` (``StreamingRainflow._feed``):
-    its events (``nev`` of them in ``ev_at``/``ev_val``), the item of ``serve_events`` to go
-    on from (``q``; ``done`` when all are served) and its buffer of closed cycles."""
+    """Shard k's closure buffer (row views of the counter's): the closed cycles that
+    ``StreamingRainflow._take_closures`` takes."""
 
-    def __init__(self, c0, c1, record_cycles):
-        self.c0, self.c1 = c0, c1
-        self.record_cycles = record_cycles
-        self.ev_at = np.zeros(4 * (c1 - c0), dtype=np.int64)
-        self.ev_val = np.zeros(self.ev_at.size)
-        self.nev = self.q = self.done = 0
-        self.abs_max = np.zeros(1)      # a stress source's largest magnitude (push_source)
-        self.allocate_closures(int(np.clip(16 * (c1 - c0), 4096, 1 << 15)))
-
-    def allocate_closures(self, size):
-        """A closure buffer of ``size`` rows: closed cycles awaiting their damage / records."""
-        self.clo_ch = np.zeros(size, dtype=np.int64)
-        self.clo_r, self.clo_m, self.clo_w, self.clo_s = np.zeros(size), np.zeros(size), np.zeros(size), np.zeros(size)
-        self.clo_i = np.zeros((size if self.record_cycles else 0, 2), dtype=np.int64)
-
-    def nbytes(self):
-        return sum(a.nbytes for a in (self.ev_at, self.ev_val, self.clo_ch, self.clo_r, self.clo_m, self.clo_w,
-                                      self.clo_s, self.clo_i))
-
-    def copy(self):
-        """A shard with its own copy of the working memory (``rainflow_combine`` copies counters)."""
-        other = _Shard.__new__(_Shard)
-        other.__dict__.update({k: v.copy() if isinstance(v, np.ndarray) else v for k, v in self.__dict__.items()})
-        return other
+    def __init__(self, counter, k):
+        self.clo_ch, self.clo_r, self.clo_m = counter._clo_ch[k], counter._clo_r[k], counter._clo_m[k]
+        self.clo_w, self.clo_s, self.clo_i = counter._clo_w[k], counter._clo_s[k], counter._clo_i[k]
 
 
 from .rainflow_combine import SegmentRainflow, combine  # noqa: E402, F401  (re-exported; builds on StreamingRainflow)

@@ -80,7 +80,7 @@ import numpy as np
 from numba import njit
 
 from . import _kernel
-from .rainflow import StreamingRainflow, _Shard
+from .rainflow import StreamingRainflow
 
 _HALF = 0.5
 #: Held while a shard's thread appends to a SegmentRainflow's head log (shared by its shards).
@@ -406,9 +406,9 @@ def combine(a, b):
 
 
 def _copied(value):
-    if isinstance(value, (np.ndarray, _Shard)):     # a shard's working memory too: no two counters share it
+    if isinstance(value, np.ndarray):     # the shards' working memory too: no two counters share it
         return value.copy()
-    if isinstance(value, list):     # of lists of arrays (records per channel), or of shards
+    if isinstance(value, list):     # of lists of arrays (records per channel)
         return [_copied(v) for v in value]
     return value
 

@@ -53,6 +53,10 @@ def test_damage_equals_offline_table():
     (lambda b: dict(block=5, hotspots=Hotspots.of([11, 12, 14], ["z1", "z2", "centroid"], ["a", "b", "c"]),
                     data_pa=b.ravel()), "hotspot_set"),
     (lambda b: dict(block=5, hotspots=HS, data_pa=b.ravel()[:-1]), "shape"),
+    # refused by two rules: the values' rule comes first (the sequence is not looked at)
+    (lambda b: dict(block=4, hotspots=HS, data_pa=(b * 1e3).ravel()), "implausible"),
+    (lambda b: dict(block=2, hotspots=HS, data_pa=np.where(b == b[3, 1], np.nan, b).ravel()), "non_finite"),
+    (lambda b: dict(block=10 ** 9, hotspots=HS, data_pa=(b * 1e3).ravel(), speed_m_s=1e300), "implausible"),
 ])
 def test_rejections_leave_state_untouched(bad, reason):
     bl = blocks()

@@ -59,7 +59,7 @@ def test_first_block_compiles_nothing_after_the_start(ros_domain_id):
     node = run_fresh_interpreter(SCRIPT, "node", ros_domain_id)
     assert not any(node["fresh"].values())                       # a fresh process: nothing compiled
     # the kernels a push and the state call
-    used = {"scan_reversals", "serve_events", "residue_damage_from_seen", "residue_max_range"}
+    used = {"count_block", "residue_damage_from_seen", "residue_max_range"}   # count_block: scan and count
     assert all(node["started"][k] >= 1 for k in used), node["started"]
     assert node["after_first_block"] == node["started"] and node["accepted"] == 1
     library = run_fresh_interpreter(SCRIPT, "library", ros_domain_id)   # without the warm-up the first

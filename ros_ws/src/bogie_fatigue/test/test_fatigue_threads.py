@@ -161,3 +161,40 @@ def test_check_gets_the_blocks_largest_magnitude_before_anything_changes(threads
     assert all(np.array_equal(before[k], after[k]) for k in before)
     counter.push(blocks[1])
     assert_same_state(counter, pushed(np.vstack(blocks + [blocks[1]]), 1, 1))
+
+
+@pytest.mark.parametrize("threads", [1, 2, 3])
+def test_a_bound_refuses_in_the_kernel_and_calls_check_only_then(threads):
+    # push(..., max_abs): a good block is scanned and counted in one call of the kernel (no
+    # check); one beyond the bound, or with a NaN, gets check(its peak) first, state unchanged
+    # if check raises, and is counted as without the bound if it does not.
+    rng = np.random.default_rng(9)
+    n_channels = 1101
+    x = rough(rng, 3 * MIN_ITEMS_PER_THREAD // 100, n_channels)
+    blocks = np.array_split(x, 3)
+    bound = float(np.abs(blocks[0]).max()) + 1.0
+    peaks = []
+
+    def refuse(peak):
+        peaks.append(peak)
+        raise RuntimeError("refused")
+
+    counter = StreamingRainflow(n_channels, model=MODEL, threads=threads)
+    counter.push(blocks[0], refuse, max_abs=bound)
+    assert peaks == []
+    before = counter.get_state()
+    high = blocks[1].copy()
+    high[7, n_channels - 1] = 2 * bound
+    for bad, peak in ((high, 2 * bound), (np.where(high == high[3, 2], np.nan, high), None)):
+        with pytest.raises(RuntimeError, match="refused"):
+            counter.push(bad, refuse, max_abs=bound)
+        assert peaks.pop() == peak if peak is not None else np.isnan(peaks.pop())
+        after = counter.get_state()
+        assert all(np.array_equal(before[k], after[k]) for k in before)
+    counter.push(high, peaks.append, max_abs=bound)        # check lets it through: counted
+    assert peaks == [2 * bound]
+    counter.push(blocks[2], refuse, max_abs=np.inf)
+    reference = StreamingRainflow(n_channels, model=MODEL, threads=1)
+    for block in (blocks[0], high, blocks[2]):
+        reference.push(block)
+    assert_same_state(counter, reference)
