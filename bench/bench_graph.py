@@ -27,9 +27,11 @@ because nothing is rejected or lost (checked: every run must end with a state co
 last block, no gaps, no rejections, and every block after the warm-up accepted; should the
 stress node miss a block, its numbering would lag and the latency would come out larger,
 never smaller). The fatigue node publishes its state right after an accepted block, at most
-``publish_rate_hz`` times a second (``--state-rate-hz``, default one per block of forces,
-67 at blocks of 150: live, every block gets its own state; as fast as possible, a state
-costs the fatigue node about as much as a block's counting, so the rate bounds that work). The first
+``publish_rate_hz`` times a second, a block held back by the limit one period after the last
+state (``--state-rate-hz``, default one per block of forces at 1x, 67 at blocks of 150: live,
+every block gets its own state, one that comes early by the pacing's jitter waits that
+jitter; as fast as possible, at most 67 states a second, a state costing the fatigue node
+about as much as a block's counting, so the rate bounds that work). The first
 ``WARMUP_S`` of each live run (numba cache load, DDS discovery) are not counted.
 
 Configurations

@@ -17,9 +17,12 @@ from .force_log import ForceBlock, contact_samples
 
 # As-fast-as-possible mode of the sources: a timer tick every ASAP_TICK_S [s] publishes up
 # to ASAP_BLOCKS_PER_TICK blocks (fewer while a runner's flow gate holds the source back).
-# Bursts keep the rclpy executor's per-tick overhead off the hot path. The replay's
-# pacing check runs at the same tick.
-ASAP_TICK_S = 2e-3
+# Bursts keep the rclpy executor's per-tick overhead off the hot path. Behind the gate most
+# ticks find the damage path full and publish nothing (60-100 us each with the gate's check
+# and a node process's counters): 2 ms made 2.5 such ticks per block of 15 ms at 3x real
+# time; 5 ms still refills the gate's MAX_BLOCKS_IN_FLIGHT (8 blocks, ~40 ms of the graph's
+# work) long before it runs dry. The paced replay ticks once per block instead.
+ASAP_TICK_S = 5e-3
 ASAP_BLOCKS_PER_TICK = 8
 
 

@@ -131,7 +131,7 @@ def test_replay_node_csv_keeps_original_stamps(ros_context, tmp_path):
     log = tmp_path / "run.csv"
     write_csv(log)
     node = ReplayNode(context=ros_context, parameter_overrides=params(file=str(log), block_size=4, rate=0.0))
-    assert node.timer.timer_period_ns == 2_000_000   # as fast as possible: ros_blocks.ASAP_TICK_S
+    assert node.timer.timer_period_ns == 5_000_000   # as fast as possible: ros_blocks.ASAP_TICK_S
     got = spin_collect(ros_context, node, ["/bogie/forces"], lambda g: len(g["/bogie/forces"]) >= 3)
     msgs = got["/bogie/forces"]
     assert [m.n_samples for m in msgs] == [4, 4, 2]
