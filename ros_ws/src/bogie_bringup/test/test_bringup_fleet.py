@@ -312,20 +312,21 @@ print(unset, fixed, faults())
 
 
 def test_a_bag_the_ledger_holds_is_identified_not_counted(fleet, small_table, tmp_path, monkeypatch):
-    """The task of a bag the ledger has (or one older than its bogie's last) returns its
-    identity without a count; with a big ledger (its digests scattered to the workers once,
+    """The count task of a bag the ledger has (or one older than its bogie's last) returns
+    None, its identity still reported; with a big ledger (its digests scattered to the workers once,
     not sent with each task) the run skips the same bags and counts the same states."""
     from bogie_bringup.fleet import engine
     from bogie_bringup.fleet.inputs import Listed
-    from bogie_bringup.fleet.work import Known, identify_and_count
+    from bogie_bringup.fleet.work import Known, count_identified, identify_quietly
 
     root, bags, config, client = fleet
     setup, monitor = setup_of(config, small_table)
     first = identify(Listed(str(bags / "V1_leading_0")))
+    assert identify_quietly(Listed(first.bag)) == first
     for known in (Known(frozenset([first.digest])), Known(last_start_ns={first.unit: first.start_ns})):
-        assert identify_and_count(Listed(first.bag), setup, monitor, known) == (first, None)
-    identity, count = identify_and_count(Listed(first.bag), setup, monitor, Known())
-    assert identity == first and count.bags == [first] and count.counter.n_samples == 2500
+        assert count_identified(first, setup, monitor, known) is None
+    count = count_identified(first, setup, monitor, Known())
+    assert count.bags == [first] and count.counter.n_samples == 2500
     ledger = Ledger(tmp_path / "L")
     done = run(client, [first.bag], setup, monitor, ledger)
     ledger.write(settings_of(setup, monitor), done.states, done.counted, done.errors,

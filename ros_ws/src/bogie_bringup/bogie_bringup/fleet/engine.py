@@ -3,15 +3,19 @@ bags of each bogie in time order by a tree of ``combine`` tasks, join that to th
 
 The graph, per bogie with bags b1 < b2 < ... < bn in time:
 
-    identify_and_count(bi) -> identity(bi), count(bi)   one task per bag, anywhere on the cluster
-    join(join(c1, c2), join(c3, c4)) ...   a balanced tree, left before right
-    join_to_ledger(stored state, root)     on the client
+    identify_quietly(bi) -> identity(bi)                 one small task per bag, anywhere
+    count_identified(identity(bi)) -> count(bi)          on the worker that holds the identity
+    join_all(join_all(c1, .., c4), join_all(c5, .., c8), ...)   a tree of fan-in FAN_IN
+    join_to_ledger(stored state, root)                   on the client
 
 plus, for the plot of damage against distance, the running joins c1, c1+c2, ... (each
-one small task).  A bag is counted in the task that identifies it, unless the ledger
-has it or it starts before the ledger's last bag of its bogie (``work.Known``, sent with
-the task); only its identity goes back to the client (a small task beside the count), so
-no bag waits for a round trip to the client, and the count moves only to its join.  A
+one small task).  A bag's count task follows its identity task on the worker that holds
+the identity, without a round trip to the client, unless the ledger has the bag or it
+starts before the ledger's last bag of its bogie (``work.Known``, sent with the task:
+the count is then None); only identities go back to the client, and a count moves only
+to its join.  Two tasks per bag and one join per FAN_IN - 1 bags (an identity and a
+count in one task took four: its two items each a task, and a binary tree): fewer tasks
+for the client and scheduler in this process, whose CPU the workers' cores share.  A
 copy of another bag of the run is counted too (the work is wasted; such copies are rare)
 and left out.  The trees are laid once every identity is known (their order needs every
 start time).  A bag that fails is carried up
@@ -33,7 +37,8 @@ from bogie_fatigue.rainflow import SegmentRainflow, StreamingRainflow, combine
 
 from .inputs import BagIdentity, expand
 from .ledger import Ledger, UnitState, settings_of
-from .work import BagCount, BagFailure, Known, StressSetup, failures_of, file_digest, identify_and_count, join
+from .work import (BagCount, BagFailure, Known, StressSetup, count_identified, failures_of, file_digest,
+                   identify_quietly, join, join_all)
 from .worker import WORKER_ENV, FleetWorker
 
 
@@ -54,11 +59,25 @@ KNOWN_INLINE = 256
 
 
 #: Dask settings of the embedded cluster (its scheduler, nannies and workers read them at
-#: start): no statistical profiler. Each Dask server (the scheduler in this process, each
-#: nanny and worker) starts a thread that samples its event loop's stack every 10 ms under
-#: the GIL, and each worker two callbacks that sample its task thread; the worker plugin
-#: stops the callbacks on any cluster (``worker.stop_profiler``), this also the threads.
-EMBEDDED_CONFIG = {"distributed.worker.profile.enabled": False}
+#: start), for fewer wake-ups of every Dask server's event loop (the scheduler and client
+#: in this process, each nanny, each worker), which share the cores and, in a worker, the
+#: GIL with the counting:
+#:
+#: * no statistical profiler: each server starts a thread that samples its event loop's
+#:   stack every 10 ms, and each worker two callbacks that sample its task thread (the
+#:   worker plugin stops the callbacks on any cluster, ``worker.stop_profiler``);
+#: * the event loop's health tick every 200 ms, not 20 (it only warns of a loop blocked
+#:   for 3 s), the system monitor (psutil: CPU, memory, file descriptors, network and
+#:   disk counters, for the dashboard) every 2 s, not 0.5, a worker's memory check
+#:   (spill, pause, the nanny's restart at 95 %) every 0.5 s, not 0.1 (a task's memory is
+#:   bounded: streamed bags), the cluster's description to the scheduler every 5 s.
+#:
+#: An idle one-worker cluster took 32 ms of CPU a second in this process and 21 in the
+#: worker before (load 5, per-thread CPU from /proc).
+EMBEDDED_CONFIG = {"distributed.worker.profile.enabled": False, "distributed.admin.tick.interval": "200ms",
+                   "distributed.admin.system-monitor.interval": "2s",
+                   "distributed.worker.memory.monitor-interval": "500ms",
+                   "distributed.deploy.cluster-repr-interval": "5s"}
 
 
 @contextmanager
@@ -90,11 +109,17 @@ def prepare_workers(client, setup: StressSetup, monitor) -> None:
     client.register_plugin(FleetWorker(setup, monitor), name=name)
 
 
+#: Results joined by one task of a bogie's tree (a whole-frame count is ~15 MB: four of them
+#: and their join fit any worker).
+FAN_IN = 4
+
+
 def tree(client, items: list):
-    """A balanced binary tree of ``join`` tasks over ``items`` (futures), order kept."""
+    """A balanced tree of ``join_all`` tasks of up to :data:`FAN_IN` ``items`` (futures) each,
+    order kept."""
     while len(items) > 1:
-        items = [client.submit(join, items[i], items[i + 1], pure=False) if i + 1 < len(items) else items[i]
-                 for i in range(0, len(items), 2)]
+        items = [client.submit(join_all, *items[i:i + FAN_IN], pure=False) if i + 1 < len(items) else items[i]
+                 for i in range(0, len(items), FAN_IN)]
     return items[0]
 
 
@@ -156,7 +181,7 @@ def run(client, inputs: list[str], setup: StressSetup, monitor, ledger: Ledger |
     kept: dict[str, str] = {}                   # digest -> unit of the bag counted for it
     copies: list[BagIdentity] = []
     known = Known(frozenset(counted), {unit: state.last_start_ns for unit, state in stored.items()})
-    for (identity, pair) in _identities(client, listed, setup, monitor, known):
+    for (identity, count) in _identities(client, listed, setup, monitor, known):
         if isinstance(identity, BagFailure):
             result.errors.append((identity.bag, identity.reason))
         elif known.counted(identity):
@@ -170,9 +195,9 @@ def run(client, inputs: list[str], setup: StressSetup, monitor, ledger: Ledger |
             copies.append(duplicate)
             if first is identity:
                 del units[kept[identity.digest]][identity.digest]
-                _count(client, units, kept, identity, pair)
+                _count(units, kept, identity, count)
         else:
-            _count(client, units, kept, identity, pair)
+            _count(units, kept, identity, count)
     result.errors.sort(key=lambda error: order[error[0]])     # in input order, however they came back
     result.skipped.sort(key=order.get)
     for duplicate in sorted(copies, key=lambda i: order[i.bag]):
@@ -216,26 +241,21 @@ def run(client, inputs: list[str], setup: StressSetup, monitor, ledger: Ledger |
 
 
 def _identities(client, listed: list, setup: StressSetup, monitor, known: Known):
-    """(identity or BagFailure, future of its task's (identity, count)) of each listed bag, as
-    each identity comes back (``work.identify_and_count``: the count goes on on the worker)."""
+    """(identity or BagFailure, future of its count) of each listed bag, as each identity
+    comes back (``work.identify_quietly``, then ``work.count_identified`` on the worker that
+    holds the identity)."""
     from distributed import as_completed
 
     if len(known.digests) > KNOWN_INLINE:      # a big ledger's digests sent to each worker once
         known = client.scatter(known, broadcast=True, hash=False)
-    pairs = client.map(identify_and_count, listed, setup=setup, monitor_prototype=monitor, known=known, pure=False)
-    identities = [client.submit(_item, pair, 0, pure=False) for pair in pairs]
-    pair_of = {future.key: pair for future, pair in zip(identities, pairs)}
+    identities = client.map(identify_quietly, listed, pure=False)
+    counts = client.map(count_identified, identities, setup=setup, monitor_prototype=monitor, known=known, pure=False)
+    count_of = {future.key: count for future, count in zip(identities, counts)}
     for future, identity in as_completed(identities, with_results=True):
-        yield identity, pair_of[future.key]
+        yield identity, count_of[future.key]
 
 
-def _item(pair: tuple, k: int):
-    """Item ``k`` of a task's result (a task of its own: run where the result is)."""
-    return pair[k]
-
-
-def _count(client, units: dict, kept: dict, identity: BagIdentity, pair) -> None:
-    """The count of a new bag: item 1 of its task's result (on the worker that holds it)."""
-    future = client.submit(_item, pair, 1, pure=False)
-    units.setdefault(identity.unit, {})[identity.digest] = (identity, future)
+def _count(units: dict, kept: dict, identity: BagIdentity, count) -> None:
+    """The count of a new bag (a future, on the worker that made it)."""
+    units.setdefault(identity.unit, {})[identity.digest] = (identity, count)
     kept[identity.digest] = identity.unit

@@ -139,15 +139,23 @@ def identify_quietly(listed: Listed) -> BagIdentity | BagFailure:
         return BagFailure(listed.bag, f"{type(exc).__name__}: {exc}")
 
 
-def identify_and_count(listed: Listed, setup: StressSetup, monitor_prototype, known: Known) -> tuple:
-    """(identity or BagFailure, count or None) of a listed bag: its count (:func:`count_bag`)
-    follows its identity in the same task, on the same worker, without a round trip to the
-    client (a one-bag job took two), unless ``known`` says the ledger has the bag or it
-    starts too early (the engine then reports it)."""
-    identity = identify_quietly(listed)
+def count_identified(identity, setup: StressSetup, monitor_prototype, known: Known):
+    """The count of an identified bag (:func:`count_bag`), or None when ``identity`` is a
+    :class:`BagFailure`, or ``known`` says the ledger has the bag or it starts too early
+    (the engine then reports it). A task that takes its identity task's result on the
+    worker that made it: the count starts without a round trip to the client."""
     if isinstance(identity, BagFailure) or known.counted(identity) or known.too_old(identity):
-        return identity, None
-    return identity, count_bag(identity, setup, monitor_prototype)
+        return None
+    return count_bag(identity, setup, monitor_prototype)
+
+
+def join_all(*results):
+    """Consecutive results of one bogie (:func:`join`), left to right: one task of a
+    bogie's tree."""
+    joined = results[0]
+    for result in results[1:]:
+        joined = join(joined, result)
+    return joined
 
 
 def failures_of(result) -> list:
