@@ -41,6 +41,7 @@ from llvmlite import ir
 from numba import types
 from numba.core import cgutils
 from numba.extending import intrinsic, overload
+from numba.np.unsafe.ndarray import to_fixed_tuple
 
 #: Component order of the last axis of every tensor array in this package.
 COMPONENTS = ("sxx", "syy", "szz", "txy", "tyz", "tzx")
@@ -85,9 +86,13 @@ def superposed_measure_by_component(unit_by_component: np.ndarray, forces_n: np.
     forces = np.ascontiguousarray(forces_n, dtype=float)
     out = np.empty((forces.shape[0], unit.shape[2]))
     code = MEASURE_CODES[measure]
+    # a bag's or a raw message's forces are read-only views: copied (a few kB), so the kernel has one
+    # compiled version (a read-only array is another type to numba: a second compilation, seconds)
+    forces = forces if forces.flags.writeable else forces.copy()
+    channels = (0,) * unit.shape[0]
     pool = ChannelPool(threads)
-    pool.run(lambda shard: _superposed_measure(unit, forces, code, out, *shard), pool.shards(unit.shape[2]),
-             out.size)
+    pool.run(lambda shard: _superposed_measure(unit, forces, channels, code, out, *shard),
+             pool.shards(unit.shape[2]), out.size)
     return out
 
 
@@ -101,7 +106,7 @@ def _measure_of_tensors(tensors: np.ndarray, code: int) -> np.ndarray:
     """Measure ``code`` of tensors shaped (..., 6): the kernel with one unit-force channel."""
     t = np.asarray(tensors, dtype=float)
     out = np.empty((1, t.size // 6))
-    _superposed_measure(component_major(t.reshape(1, -1, 6)), _ONE_NEWTON, code, out, 0, out.shape[1])
+    _superposed_measure(component_major(t.reshape(1, -1, 6)), _ONE_NEWTON, (0,), code, out, 0, out.shape[1])
     return out.reshape(t.shape[:-1])
 
 
@@ -168,16 +173,49 @@ TILE_POINTS = 512
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
-def _superposed_measure(unit, forces, code, out, j0, j1):
+def _superposed_measure(unit, forces, channels, code, out, j0, j1):
     """out[i, j] = measure ``code`` of sum_k forces[i, k] unit[k, :, j] for the points
-    ``j0 <= j < j1`` (see superposed_measure; ``unit`` component-major (n_channels, 6, n_points)),
-    tile by tile of TILE_POINTS points, sample by sample (:func:`tile_measure`)."""
+    ``j0 <= j < j1`` (see superposed_measure; ``unit`` component-major (n_channels, 6, n_points);
+    ``channels`` a tuple as long as the channels, whose length the kernel is compiled for), tile
+    by tile of TILE_POINTS points: a plane-stress tile under signed von Mises (every hotspot of
+    a shell frame) by :func:`_plane_signed_tile`, any other sample by sample
+    (:func:`tile_measure`): the same bits either way."""
     tile = tile_scratch(unit.shape[0])
     for t0 in range(j0, j1, TILE_POINTS):
         w = min(j1, t0 + TILE_POINTS) - t0
         n_active = start_tile(unit, t0, w, tile)
+        comps = tile[2]
+        if code == SIGNED_VON_MISES and n_active == 3 and comps[0] == 0 and comps[1] == 1 and comps[2] == 3:
+            _plane_signed_tile(tile[1], forces, channels, w, t0, out)
+            continue
         for i in range(out.shape[0]):
             tile_measure(tile, n_active, forces[i], w, code, out[i, t0:t0 + w])
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def _plane_signed_tile(ut, forces, channels, w, t0, out):
+    """out[i, t0 + jj] (jj < w, every sample i) = signed von Mises of a plane-stress tile
+    (``start_tile``'s ``ut``: rows of sxx, syy, txy per channel): the operations of
+    :func:`tile_measure` point by point (``channel_sum`` with the forces as a tuple,
+    ``_plane_signed_von_mises``), so the same bits, in one branch-free loop per sample whose
+    sums never leave the registers (``tile_measure`` stores and reloads them once per
+    channel pair). Points outside the fast form's range (NaN there) are measured by the careful
+    route after their row's loop (``_scaled_measure``), as in ``tile_measure``. The loop of
+    the whole-frame scan (``superposed_rainflow._plane_signed_rows``) without its reversal test."""
+    nc = len(channels)
+    for i in range(forces.shape[0]):
+        f = to_fixed_tuple(forces[i], len(channels))
+        bad = np.uint8(0)
+        for jj in range(w):            # branch-free: vectorised (2-D indexing: a row view is not)
+            x = _plane_signed_von_mises(channel_sum(ut, 0, f, jj), channel_sum(ut, nc, f, jj),
+                                        channel_sum(ut, 2 * nc, f, jj))
+            bad |= np.uint8(x != x)
+            out[i, t0 + jj] = x
+        for jj in range(w if bad else 0):
+            if out[i, t0 + jj] != out[i, t0 + jj]:
+                out[i, t0 + jj] = _scaled_measure(SIGNED_VON_MISES, channel_sum(ut, 0, f, jj),
+                                                  channel_sum(ut, nc, f, jj), 0.0, channel_sum(ut, 2 * nc, f, jj),
+                                                  0.0, 0.0)
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
