@@ -11,6 +11,7 @@
   <test_depend>diagnostic_msgs</test_depend>
   <exec_depend>bogie_msgs</exec_depend>
   <exec_depend>bogie_common</exec_depend>
+  <exec_depend>bogie_recording</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <test_depend>python3-scipy</test_depend>
   <exec_depend>python3-numba</exec_depend>

@@ -96,6 +96,12 @@ class ForceStage:
         return self.table.superpose(forces[0] if len(forces) == 1 else np.concatenate(forces), self.measure,
                                     self.threads)
 
+    def unreadable(self, message: str) -> None:
+        """Count a refused block that could not even be read (bytes that are no force block:
+        no content, no identity to check)."""
+        self.blocks_rejected += 1
+        self.last_rejection = message
+
     def _refuse(self, message: str, verdict: Verdict | None = None):
         self.blocks_rejected += 1
         self.last_rejection = message

@@ -14,7 +14,12 @@ content first, then the block's stream identity), header / speed / distance / sa
 period copied, the force block's identity (``source_name``, ``source_run_id``,
 ``source_sequence``) carried, its own ``run_id`` (a UUID of this start) and ``sequence``
 (from 0); the hotspots' points and labels go as one newline-joined string each
-(``points_joined``, ``labels_joined``). Beside them, on /bogie/stress_envelope, the
+(``points_joined``, ``labels_joined``). Both ways the messages are CDR bytes: the force
+block taken raw (``raw=True``) and read by bogie_recording's CDR reader (numpy views of the
+bytes, no rosidl message built), the stress block and the envelope written by its CDR writer
+(``bogie_recording.cdr_writer``: the stress array copied once, into the message) and
+published serialized; bytes that cannot be read as a ForceBlock are a refused block like any
+other (ERROR on /diagnostics, counted, the node keeps running). Beside them, on /bogie/stress_envelope, the
 bogie_msgs/StressEnvelope of the same stresses for screens (the dashboard): per hotspot the
 min and max over windows of about 1 / ``envelope_rate_hz`` s (``stress_envelope.BlockEnvelope``:
 the windows of the stream, whatever its blocks), one message per stress block that completes
@@ -30,18 +35,22 @@ from __future__ import annotations
 import sys
 import uuid
 
+import numpy as np
+
 from bogie_common.channel_threads import resolve_threads
 from bogie_common import topics
 from bogie_common.diagnostics import ERROR, WARN, Diagnostics
 from bogie_common.forwarding import forwarded
 from bogie_common.hotspot_names import join_names
-from bogie_common.message_arrays import set_array, typed_array
 from bogie_common.node_main import run_node
 from bogie_common.node_parameters import declare_parameters
 from bogie_common.parameters import ParameterSpec
 from bogie_common.qos import BLOCK_QOS
-from bogie_common.stream_integrity import MAX_JUMP_BLOCKS, LegacyRuns, SequenceTracker
+from bogie_common.stream_integrity import MAX_JUMP_BLOCKS, BlockId, LegacyRuns, SequenceTracker
 from bogie_msgs.msg import ForceBlock, StressBlock, StressEnvelope
+from bogie_recording.cdr import CdrError, decoder_for
+from bogie_recording.cdr_writer import encoder_for
+from bogie_recording.message_definitions import full_message_definition
 from rclpy.node import Node
 
 from .force_blocks import MAX_ABS_FORCE_N
@@ -51,6 +60,16 @@ from .superposition import MEASURES
 from .unit_stress_table import UnitStressTable
 
 # docs/conventions.md: blocks RELIABLE, KEEP_LAST 100, VOLATILE (never dropped silently).
+
+#: The identity reported with bytes that are no ForceBlock (they have none).
+UNREADABLE_BLOCK = BlockId("", "", -1)
+
+
+def cdr_codec(message_type, make):
+    """``make(definition, type name)`` (``decoder_for`` or ``encoder_for``) of a message type,
+    from its installed definition (``bogie_msgs.msg.StressBlock`` -> ``bogie_msgs/msg/StressBlock``)."""
+    name = f"{message_type.__module__.split('.')[0]}/msg/{message_type.__name__}"
+    return make(full_message_definition(name), name)
 
 
 class StressNode(Node):
@@ -90,13 +109,16 @@ class StressNode(Node):
         # The hotspot identity of every outgoing block, built once (1,000s of entries) and
         # shared by the blocks (nothing changes a message once published); the names as one
         # joined string each (bogie_common.hotspot_names).
-        self._element_ids = typed_array(self.table.element_ids, "I")
+        self._element_ids = np.ascontiguousarray(self.table.element_ids, dtype=np.uint32)
         self._points = join_names(self.table.point_labels.tolist(), "hotspot points")
         self._labels = join_names(self.table.labels(), "hotspot labels")
         self._sequence = 0
         # Compile the kernels now, not in the first block's callback (seconds on a cold
         # machine); from numba's cache: milliseconds.
         warm_s = self.stage.warm_up()
+        self._decode_forces = cdr_codec(ForceBlock, decoder_for)
+        self._encode_stress = cdr_codec(StressBlock, encoder_for)
+        self._encode_envelope = cdr_codec(StressEnvelope, encoder_for)
         self._stress_pub = self.create_publisher(StressBlock, topics.STRESS, BLOCK_QOS)
         self._envelope = BlockEnvelope(p["envelope_rate_hz"]) if p["envelope_rate_hz"] > 0 else None
         if self._envelope is not None:
@@ -105,7 +127,7 @@ class StressNode(Node):
             StressEnvelope, topics.STRESS_ENVELOPE, BLOCK_QOS)
         self._envelope_sequence = 0
         self._report = Diagnostics(self)
-        self.create_subscription(ForceBlock, topics.FORCES, self._on_forces, BLOCK_QOS)
+        self.create_subscription(ForceBlock, topics.FORCES, self._on_forces, BLOCK_QOS, raw=True)
         self.get_logger().info(f"{self.table.n_points} hotspots from {p['table_path']}, "
                                f"channels {list(self.table.channels)}, measure {self.measure}, "
                                f"{self.threads} threads, run {self.run_id}, kernels ready in {warm_s:.2f} s")
@@ -120,7 +142,16 @@ class StressNode(Node):
         """Force blocks received, accepted or rejected (docs/conventions.md counters)."""
         return self.blocks_accepted + self.blocks_rejected
 
-    def _on_forces(self, block: ForceBlock) -> None:
+    def _on_forces(self, block) -> None:
+        """A force block: its CDR bytes (the subscription's) or a ForceBlock (or any object with
+        its fields); its stress block and envelope published as CDR bytes."""
+        if isinstance(block, bytes):
+            try:
+                block = self._decode_forces(block)
+            except CdrError as error:
+                self.stage.unreadable(f"block refused: {error}")
+                self._diagnose(ERROR, f"rejected force block: {error}", UNREADABLE_BLOCK)
+                return
         block_id = self._ids.block_id(block.source_name, block.run_id, block.sequence)
         try:
             stress, verdict = self.stage.process(block_id, block.channel_names, block.n_samples,
@@ -130,47 +161,32 @@ class StressNode(Node):
             return
         if verdict.missing:
             self._diagnose(WARN, verdict.message, block_id)
-        out = StressBlock()
-        out.header = block.header
-        out.run_id = self.run_id
-        out.sequence = self._sequence
-        out.source_name, out.source_run_id, out.source_sequence = block_id
-        out.sample_period_s = block.sample_period_s
-        out.n_samples = stress.shape[0]
-        set_array(out, "element_ids", self._element_ids, "I")
-        out.points_joined = self._points
-        out.labels_joined = self._labels
-        out.measure = self.measure
-        set_array(out, "data_pa", stress, "d")
-        out.speed_m_s = block.speed_m_s
-        out.distance_m = block.distance_m
-        self._stress_pub.publish(out)
+        self._stress_pub.publish(self._encode_stress({
+            "header": block.header, "run_id": self.run_id, "sequence": self._sequence,
+            "source_name": block_id.source, "source_run_id": block_id.run_id, "source_sequence": block_id.sequence,
+            "sample_period_s": block.sample_period_s, "n_samples": stress.shape[0],
+            "element_ids": self._element_ids, "points_joined": self._points, "labels_joined": self._labels,
+            "measure": self.measure, "data_pa": stress, "speed_m_s": block.speed_m_s,
+            "distance_m": block.distance_m}))
         self._sequence += 1
         if self._envelope is not None:
             self._publish_envelope(block, block_id, stress)
 
-    def _publish_envelope(self, block: ForceBlock, block_id, stress) -> None:
+    def _publish_envelope(self, block, block_id, stress) -> None:
         """The envelope windows this block's stress completes, one message for each stream they
         belong to (two only after a discontinuity: the window it left incomplete first)."""
         stamp_ns = block.header.stamp.sec * 1_000_000_000 + block.header.stamp.nanosec
         for first_ns, windows in self._envelope.add(*block_id, stamp_ns, block.sample_period_s, stress):
-            out = StressEnvelope()
-            out.header.frame_id = block.header.frame_id
-            out.header.stamp.sec, out.header.stamp.nanosec = divmod(first_ns, 1_000_000_000)
-            out.run_id = self.run_id
-            out.sequence = self._envelope_sequence
-            out.source_name, out.source_run_id, out.source_sequence = block_id
-            out.first_sample = windows.first_sample
-            out.sample_period_s = windows.sample_period_s
-            out.window_samples = windows.window_samples
-            out.n_windows = windows.n_windows
-            set_array(out, "element_ids", self._element_ids, "I")
-            out.points_joined = self._points
-            out.labels_joined = self._labels
-            out.measure = self.measure
-            set_array(out, "min_pa", windows.minimum, "f")
-            set_array(out, "max_pa", windows.maximum, "f")
-            self._envelope_pub.publish(out)
+            sec, nanosec = divmod(first_ns, 1_000_000_000)
+            self._envelope_pub.publish(self._encode_envelope({
+                "header": {"stamp": {"sec": sec, "nanosec": nanosec}, "frame_id": block.header.frame_id},
+                "run_id": self.run_id, "sequence": self._envelope_sequence, "source_name": block_id.source,
+                "source_run_id": block_id.run_id, "source_sequence": block_id.sequence,
+                "first_sample": windows.first_sample, "sample_period_s": windows.sample_period_s,
+                "window_samples": windows.window_samples, "n_windows": windows.n_windows,
+                "element_ids": self._element_ids, "points_joined": self._points, "labels_joined": self._labels,
+                "measure": self.measure, "min_pa": windows.minimum,
+                "max_pa": windows.maximum}))
             self._envelope_sequence += 1
 
     def _diagnose(self, level, message: str, block_id) -> None:

@@ -206,3 +206,29 @@ def test_parameters_are_read_only_and_described(ros_context, table_file):
         (descriptor,) = graph.node.describe_parameters(["max_abs_force_n"])
         assert descriptor.read_only and descriptor.description
         assert descriptor.floating_point_range[0].to_value == 1e12
+
+
+def test_bytes_that_are_no_force_block_are_refused_and_the_node_keeps_running(ros_context, table_file):
+    """The force blocks are taken as CDR bytes: bytes cut short, of another encapsulation, with a
+    count past their end or a name that is no UTF-8 are each a refused block (ERROR on
+    /diagnostics, counted), and the next good block is still served."""
+    from rclpy.serialization import serialize_message
+    good = force_block(0, ["A", "B"], np.full((5, 2), 1e4))
+    data = serialize_message(good)
+    bad_count = bytearray(data)
+    n_at = data.index(b"/dynamics_node") - 4          # the source name's length: past the end
+    bad_count[n_at:n_at + 4] = (10 ** 6).to_bytes(4, "little")
+    bad_text = data.replace(b"/dynamics_node", b"/dynamics_nod\xff")
+    broken = [data[:40], b"\x00\x03\x00\x00" + data[4:], bytes(bad_count), bad_text]
+    with stress_graph(ros_context, table_file, hotspots=HOTSPOTS) as graph:
+        for payload in broken:
+            graph.pub.publish(payload)                  # published as they are (serialized)
+        graph.pub.publish(good)
+        assert spin_until(graph.executor, lambda: len(graph.received) == 1 and len(graph.diagnostics) >= 4)
+        node = graph.node
+    assert node.blocks_rejected == 4 and node.blocks_accepted == 1 and node.blocks_published == 1
+    assert graph.received[0].source_sequence == 0
+    errors = [status.message for report in graph.diagnostics for status in report.status
+              if status.level == DiagnosticStatus.ERROR]
+    assert len(errors) == 4 and all("rejected force block" in text for text in errors)
+    assert "cut short" in errors[0] and "not a plain CDR payload" in errors[1]
