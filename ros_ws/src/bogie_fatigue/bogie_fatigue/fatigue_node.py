@@ -1,6 +1,8 @@
 """fatigue_node: stress blocks in, accumulated fatigue damage out (thin shell over ``monitor``).
 
-Subscribes bogie_msgs/StressBlock on /bogie/stress; publishes bogie_msgs/FatigueState on
+Subscribes bogie_msgs/StressBlock on /bogie/stress (as its CDR bytes, ``raw=True``, read by
+bogie_recording's CDR reader: no rosidl message built; bytes that are no StressBlock are a
+refused block like any other, reason ``shape``); publishes bogie_msgs/FatigueState on
 /bogie/fatigue_state (right after an accepted block unless a state went out less than a
 period of ``publish_rate_hz`` ago; then news left over by the rate limit goes out when that
 period ends, so no accepted block waits more than a period for its state; once a second
@@ -51,6 +53,8 @@ from bogie_common.stream_integrity import LegacyRuns
 from bogie_common.timers import steady_timer
 from bogie_msgs.msg import FatigueState, StressBlock
 from bogie_msgs.srv import GetFatigueState, ResetFatigue
+from bogie_recording.cdr import CdrError, decoder_for
+from bogie_recording.message_definitions import full_message_definition
 from rclpy.node import Node
 
 from . import checkpoint
@@ -59,6 +63,7 @@ from .model_config import PARAMETERS as MODEL_PARAMETERS
 from .model_config import build_monitor
 from .monitor import ERROR, OK, WARN, BlockRejected
 
+STRESS_BLOCK = "bogie_msgs/msg/StressBlock"
 DIAGNOSTICS_PERIOD_S = 1.0
 KEEPALIVE_S = 1.0  # the state is republished at least this often without news
 CHECKPOINT_RETRY_S = 5.0  # after a failed checkpoint write
@@ -120,7 +125,8 @@ class FatigueNode(Node):
         warm_s = self.monitor.warm_up()
         self._state_pub = self.create_publisher(FatigueState, topics.FATIGUE_STATE, STATE_QOS)
         self._report = diagnostics.Diagnostics(self)
-        self.create_subscription(StressBlock, topics.STRESS, self._on_stress, BLOCK_QOS)
+        self._decode_stress = decoder_for(full_message_definition(STRESS_BLOCK), STRESS_BLOCK)
+        self.create_subscription(StressBlock, topics.STRESS, self._on_stress, BLOCK_QOS, raw=True)
         self.create_service(GetFatigueState, "~/get_state", self._on_get_state)
         self.create_service(ResetFatigue, "~/reset", self._on_reset)
         self._publish_period_s = 1.0 / node_values["publish_rate_hz"]
@@ -189,13 +195,19 @@ class FatigueNode(Node):
 
     # ------------------------------------------------------------------ input
     def _on_stress(self, msg):
+        """A stress block: its CDR bytes (the subscription's) or a StressBlock message."""
         self.blocks_received += 1
-        data = np.frombuffer(msg.data_pa, dtype=np.float64) if isinstance(msg.data_pa, array.array) \
-            else np.asarray(msg.data_pa, dtype=np.float64)
-        stamp_ns = msg.header.stamp.sec * 10 ** 9 + msg.header.stamp.nanosec
-        block = self._ids.block_id(msg.source_name, msg.source_run_id, msg.source_sequence)
-        key, hotspots = self._hotspots_of(msg)
         try:
+            if isinstance(msg, bytes):
+                msg = self._read_stress(msg)
+            data = np.frombuffer(msg.data_pa, dtype=np.float64) if isinstance(msg.data_pa, array.array) \
+                else np.asarray(msg.data_pa, dtype=np.float64)
+            # the CDR reader's arrays are read-only views of the bytes: copied, so that the kernels
+            # keep one compiled version (a read-only array is another type to numba)
+            data = data if data.flags.writeable else data.copy()
+            stamp_ns = msg.header.stamp.sec * 10 ** 9 + msg.header.stamp.nanosec
+            block = self._ids.block_id(msg.source_name, msg.source_run_id, msg.source_sequence)
+            key, hotspots = self._hotspots_of(msg)
             verdict = self.monitor.accept(block, hotspots, data, msg.n_samples,
                                           msg.sample_period_s, msg.speed_m_s, msg.distance_m, stamp_ns)
         except BlockRejected as error:
@@ -211,6 +223,13 @@ class FatigueNode(Node):
             self.write_checkpoint()
         self._news = True
         self._publish_state_if_due()
+
+    def _read_stress(self, data: bytes):
+        """The StressBlock of CDR bytes, or BlockRejected (counted, reason ``shape``)."""
+        try:
+            return self._decode_stress(data)
+        except CdrError as error:
+            self.monitor.unreadable(f"stress block refused: {error}")
 
     def _hotspots_of(self, msg):
         """(key, hotspots) of a stress block: the monitor's :class:`~.monitor.Hotspots` when the

@@ -155,6 +155,11 @@ class FatigueMonitor:
         return self.tracker.blocks_missing
 
     # ------------------------------------------------------------------ input
+    def unreadable(self, message):
+        """Refuse a block whose bytes are no stress block (reason ``shape``): counted like any
+        refused block; raises BlockRejected."""
+        self._reject("shape", message)
+
     def _reject(self, reason, message):
         self.blocks_rejected += 1
         self.rejections[reason] += 1

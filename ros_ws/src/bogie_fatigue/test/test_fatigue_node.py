@@ -130,6 +130,45 @@ def test_node_in_process(ros_context, tmp_path):
         peer.destroy_node()
 
 
+def test_bytes_that_are_no_stress_block_are_refused_and_the_damage_is_unchanged(ros_context):
+    """The stress blocks are taken as CDR bytes: bytes cut short, of another encapsulation or with
+    a count past their end are each a refused block (reason ``shape``, on /diagnostics); the good
+    blocks around them give the library's damage bit for bit."""
+    from rclpy.serialization import serialize_message
+    node = FatigueNode(context=ros_context, parameter_overrides=[Parameter("sn.continuation", value="haibach")])
+    peer = rclpy.create_node("fatigue_bytes_peer", context=ros_context)
+    executor = SingleThreadedExecutor(context=ros_context)
+    executor.add_node(node)
+    executor.add_node(peer)
+    try:
+        pub = peer.create_publisher(bogie_msgs.StressBlock, "/bogie/stress", BLOCK_QOS)
+        diags = []
+        peer.create_subscription(DiagnosticArray, "/diagnostics", diags.append, 10)
+        assert spin_until(executor, lambda: pub.get_subscription_count() > 0)
+        bl = stress_blocks(3, seed=4)
+        data = serialize_message(message(1, bl[1]))
+        past_end = bytearray(data)
+        n_at = data.index(b"stress-run") - 4
+        past_end[n_at:n_at + 4] = (10 ** 7).to_bytes(4, "little")
+        pub.publish(message(0, bl[0]))
+        for payload in (data[:len(data) // 2], b"\x00\x03\x00\x00" + data[4:], bytes(past_end)):
+            pub.publish(payload)                                 # published as they are
+        pub.publish(data)
+        pub.publish(message(2, bl[2]))
+        assert spin_until(executor, lambda: node.blocks_received == 6)
+        mon = node.monitor
+        assert (mon.blocks_accepted, mon.blocks_rejected, mon.rejections["shape"]) == (3, 3, 3)
+        assert "stress block refused" in mon.last_rejection
+        expected = damage.damage_table(np.vstack(bl), build_model(MODEL))
+        np.testing.assert_array_equal(mon.snapshot()["damage_with_residue"], expected.damage_with_residue)
+        assert spin_until(executor, lambda: any("3 block(s) rejected" in d.status[0].message for d in diags
+                                                 if d.status[0].name.startswith("fatigue_node")))
+    finally:
+        executor.shutdown()
+        node.destroy_node()
+        peer.destroy_node()
+
+
 def test_node_refuses_checkpoint_of_other_model(ros_context, tmp_path):
     ckpt = tmp_path / "fatigue.ckpt"
     node = FatigueNode(context=ros_context, parameter_overrides=[Parameter("checkpoint.path", value=str(ckpt))])

@@ -37,7 +37,8 @@ if sys.argv[1] == "node":
     rclpy.init(context=context, domain_id=int(sys.argv[2]))
     node = FatigueNode(context=context, parameter_overrides=[Parameter("sn.continuation", value="haibach")])
     out["started"] = signatures()
-    node._on_stress(first_block())
+    from rclpy.serialization import serialize_message
+    node._on_stress(serialize_message(first_block()))   # as the raw subscription hands it over
     node.state_message()
     out["after_first_block"] = signatures()
     out["accepted"] = node.monitor.blocks_accepted

@@ -42,7 +42,8 @@ node._stress_pub.publish = sent.append
 block = ForceBlock(source_name="/dynamics_node", run_id="run-1", sequence=0, sample_period_s=1e-4, n_samples=100,
                    channel_names=list(channels))
 block.data_n = rng.normal(0.0, 1e4, 300).tolist()
-node._on_forces(block)
+from rclpy.serialization import serialize_message
+node._on_forces(serialize_message(block))   # as the raw subscription hands it over: read-only forces
 out["after_first_block"] = signatures()
 out["published"] = len(sent)
 node.destroy_node()
