@@ -55,10 +55,12 @@ ALIGN_CHANNELS = 8
 #: go to the threads from about 1,300 channels on 2 threads.
 MIN_ITEMS_PER_THREAD = 1 << 16
 #: ``ChannelPool.phase_shards``: shards per thread (taken one at a time by whichever thread is
-#: free) and their least width in channels: a shard costs two kernel calls of Python (~20 us),
-#: and 1,024 channels is a tile of the rainflow scan (2,000 hotspots: one shard per thread).
+#: free) and their least width in channels: a thread's last shard is what the others may wait
+#: for at the end of a pass, so shards are small (2,000 hotspots on 2 threads: 6 shards, ~40 us
+#: of a pass each at blocks of 100), but a shard is a rainflow scan's tile, whose rows cost a
+#: little more when narrow.
 SHARDS_PER_THREAD = 4
-MIN_SHARD_CHANNELS = 1024
+MIN_SHARD_CHANNELS = 256
 #: A worker of ``ChannelPool.run_shared`` polls for the next job, without the GIL, this long
 #: after one before it sleeps until posted: a sleeping thread's core goes idle, and on a
 #: virtual machine waking an idle virtual CPU costs tens to hundreds of microseconds (the

@@ -285,7 +285,7 @@ class FatigueMonitor:
                 hotspots = Hotspots.of(*hotspots)
             except ValueError as exc:
                 self._reject("shape", f"block {block}: {exc}")
-        if self.hotspots is not None and hotspots != self.hotspots:
+        if self.hotspots is not None and hotspots is not self.hotspots and hotspots != self.hotspots:
             self._reject("hotspot_set", f"block {block}: hotspot set changed ({len(hotspots)} hotspots, "
                                         f"expected the {len(self.hotspots)} of the running state); reset to accept it")
         n = int(n_samples)

@@ -48,7 +48,8 @@ def test_threads_give_the_single_thread_state_bit_for_bit(n_channels, threads):
     one = pushed(x, 1, 3)
     many = pushed(x, threads, 3)
     assert many.threads == threads
-    several = {(4500, 2): 4}     # shards per thread: 2 (at least 1,024 channels wide)
+    # shards per thread: several from 256 channels a shard (MIN_SHARD_CHANNELS)
+    several = {(1101, 2): 4, (2500, 2): 8, (2500, 3): 9, (4500, 2): 8, (4500, 3): 12}
     assert len(many._shards) == several.get((n_channels, threads), min(threads, -(-n_channels // ALIGN_CHANNELS)))
     assert np.all(one.damage > 0)
     assert_same_state(one, many)
