@@ -38,12 +38,8 @@ def _fmin(a, b):
 
 @njit(cache=True, nogil=True)
 def _fmax(a, b):
-    """numpy's ``fmax``: the larger, a NaN ignored (NaN only if both are)."""
-    if a != a:
-        return b
-    if b != b:
-        return a
-    return a if a >= b else b
+    """numpy's ``fmax``: the larger, a NaN ignored (NaN only if both are); negation is exact."""
+    return -_fmin(-a, -b)
 
 
 @njit(cache=True, nogil=True)

@@ -2,6 +2,10 @@
 are unknown, ``~/get_state`` answers with an empty state, and a ``~/reset`` announces itself
 with one. On a cold start (numba compiling, a stress node starting late) the node's timer
 used to publish a state without hotspots, which the demo's report then indexed and crashed on.
+And its rate limit (``publish_rate_hz``): a state right after an accepted block, unless one
+went out less than a period ago; then the block held back goes out when that period ends (the
+trailing publication), not at the next tick of a timer of its own phase, which could make it
+wait almost two periods (bench_graph's latency: a state per block wanted live).
 """
 import time
 
@@ -20,6 +24,7 @@ from bogie_common.testing import spin_until  # noqa: E402
 from bogie_fatigue.fatigue_node import KEEPALIVE_S, FatigueNode  # noqa: E402
 
 N_HOT = 4
+RATE_LIMIT_PERIOD_S = 0.25
 ARRAYS = ("damage_closed", "damage_with_residue", "cycles_counted", "max_range_pa", "damage_rate_per_km",
           "damage_rate_per_hour", "remaining_life_km", "remaining_life_hours")
 
@@ -27,6 +32,7 @@ ARRAYS = ("damage_closed", "damage_with_residue", "cycles_counted", "max_range_p
 def _block(sequence):
     msg = bogie_msgs.StressBlock()
     msg.sequence = sequence
+    msg.source_name, msg.source_run_id, msg.source_sequence = "/replay_node", "run", sequence
     msg.sample_period_s = 1e-3
     msg.n_samples = 50
     msg.element_ids = list(range(10, 10 + N_HOT))
@@ -93,3 +99,36 @@ def test_no_state_without_hotspots_until_the_first_block_and_an_empty_one_on_res
         executor.shutdown()
         node.destroy_node()
         peer.destroy_node()
+
+
+def test_a_block_held_back_by_the_rate_limit_goes_out_one_period_after_the_last_state(ros_context):
+    node = FatigueNode(context=ros_context, parameter_overrides=[Parameter("publish_rate_hz", value=1 / RATE_LIMIT_PERIOD_S)])
+    executor = SingleThreadedExecutor(context=ros_context)
+    executor.add_node(node)
+    published, ticks = [], []
+    publish, on_timer = node._state_pub.publish, node._on_timer
+    node._state_pub.publish = lambda msg: (published.append((time.monotonic(), msg.last_sequence)), publish(msg))
+
+    def ticked():
+        ticks.append(time.monotonic())
+        on_timer()
+    node._on_timer = ticked   # the timer holds the bound method: record its ticks through the node
+    node._state_timer.callback = ticked
+    try:
+        # Right after a tick of the state timer: a timer of fixed phase would next tick less
+        # than a period after the first state, find the rate limit still closed and publish
+        # the second block a period later again.
+        assert spin_until(executor, lambda: len(ticks) >= 2, 10.0)
+        sent = time.monotonic()
+        node._on_stress(_block(0))
+        assert [seq for _t, seq in published] == [0]                  # at once: nothing went out before
+        time.sleep(0.05)
+        node._on_stress(_block(1))
+        assert len(published) == 1                                    # held back by the rate limit
+        assert spin_until(executor, lambda: len(published) >= 2, 10.0)
+        (t1, seq) = published[1]
+        assert seq == 1
+        assert RATE_LIMIT_PERIOD_S <= t1 - sent < 1.5 * RATE_LIMIT_PERIOD_S, t1 - sent   # one period after the first state, not two
+    finally:
+        executor.shutdown()
+        node.destroy_node()
