@@ -599,7 +599,10 @@ def stage_costs(params: Path, log: Path, n_blocks: int = 30) -> list[tuple[str, 
             state = fatigue.state_message()
             state_s += time.perf_counter() - t
         t2 = time.perf_counter()
-        wire = wire_costs(out[1:], [state] * n_blocks)
+        # the stress node publishes CDR bytes: rclpy's StressBlock of them for the wire rows
+        from bogie_msgs.msg import StressBlock
+        from rclpy.serialization import deserialize_message
+        wire = wire_costs([deserialize_message(b, StressBlock) for b in out[1:]], [state] * n_blocks)
         costs = [("stress_node: superpose + StressBlock", (t1 - t0) / n_blocks),
                  ("fatigue_node: rainflow + Miner (accept)", (t2 - t1 - state_s) / n_blocks),
                  ("fatigue_node: FatigueState message (after each block)", state_s / n_blocks),

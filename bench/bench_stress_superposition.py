@@ -17,7 +17,8 @@ load average is printed).
 
 First, the stress node's work per force block on the built-in frame's 1,000 hotspots at
 blocks of 100 / 150 / 200 samples (10 kHz: 10-20 ms of signal, issue 17's latency blocks), CPU
-time of the calling thread (``time.thread_time``, best of the repeats): the superposition alone
+time of the process (``time.process_time``: the superposition's worker threads included; best of the
+repeats): the superposition alone
 on one thread and on ``--threads``, and the node's whole callback (``StressNode._on_forces``)
 from the force block as the subscription hands it over (today CDR bytes, ``raw=True``; before,
 the rosidl message rclpy builds from them: ``deserialize_message``) to the stress block and
@@ -124,7 +125,7 @@ def node_rows(threads: int, before: str | None, repeats: int) -> None:
     decode_stress = decoder_for(full_message_definition(STRESS_BLOCK), STRESS_BLOCK)
     rng = np.random.default_rng(1)
     print(f"\nThe stress node per force block, {table.n_points:,} hotspots of the built-in frame, signed von Mises, "
-          f"CPU ms of the calling thread (best of {repeats}; load average {os.getloadavg()[0]:.2f}):")
+          f"CPU ms of the process (best of {repeats}; load average {os.getloadavg()[0]:.2f}):")
     print(f"{'samples':>7s} {'code':>14s} {'superpose 1 thr':>15s} {f'{threads} thr':>7s} {'callback':>9s} "
           f"{'fatigue read':>12s} {'ns/pt-sample':>12s}")
     try:
@@ -160,7 +161,7 @@ def node_rows(threads: int, before: str | None, repeats: int) -> None:
                 rows[key] = (list(calls), list(calls.values()))
             names = [k for k in rows]
             funcs = [f for k in names for f in rows[k][1]]
-            best = best_times(funcs, repeats, clock=time.thread_time)
+            best = best_times(funcs, repeats, clock=time.process_time)
             per = len(rows[names[0]][1])
             for i, key in enumerate(names):
                 one, many, callback, read = best[i * per:(i + 1) * per]
