@@ -64,7 +64,7 @@ life is infinite when ``tail_infinite`` or continues with inverse slope ``k_tail
 import math
 
 import numpy as np
-from bogie_common.channel_threads import _fetch_add, _store_release, claim, wait_for
+from bogie_common.channel_threads import _fetch_add, _load_acquire, _store_release, claim, wait_for
 from llvmlite import ir
 from numba import njit, types
 from numba.core import cgutils
@@ -565,9 +565,10 @@ def serve_events(last_row, last_row_index, first_index, c0, c1, start, nev, ev_a
 # ``count_block``: its phases (bits) and its verdicts on a scanned block.
 SCAN, COUNT = 1, 2
 ACCEPTED, NOT_FINITE, ABOVE_BOUND, EVENTS_OVERFLOW, UNFINISHED = 0, 1, 2, 3, 4
-# ``count_block``'s counter of items shared out by the threads: scans claimed, scans done,
-# counts claimed, counts done.
-SCANS_CLAIMED, SCANS_DONE, COUNTS_CLAIMED, COUNTS_DONE = 0, 1, 2, 3
+# ``count_block``'s counters shared by the threads of one call: scans claimed, scans done, counts
+# claimed, counts done, and the scan's verdict + 1 (0 until the last scan is done).
+SCANS_CLAIMED, SCANS_DONE, COUNTS_CLAIMED, COUNTS_DONE, VERDICT = 0, 1, 2, 3, 4
+SHARED_COUNTERS = 5
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -609,8 +610,10 @@ def count_block(phases, slot, board, generation, shared, block, prev_row, start,
 
     With ``phases & SCAN``: ``scan_reversals`` of every shard of ``block`` (``prev_row`` the row
     before it: ``nev[k]`` events in row k of ``ev_at``/``ev_val``, largest magnitude
-    ``peak[k]``, ``q[k]`` = 0), then, once all are scanned, the ``block_verdict``; anything but
-    ACCEPTED returns it with nothing of the state changed. With ``phases & COUNT`` (after an
+    ``peak[k]``, ``q[k]`` = 0), then, once all are scanned, the ``block_verdict``, which the
+    thread that finished the last scan publishes in ``shared`` (so that a worker that comes
+    late, even after the call returned and the next one rewrote ``nev``/``peak``, reads this
+    call's); anything but ACCEPTED returns it with nothing of the state changed. With ``phases & COUNT`` (after an
     accepted scan, or alone after the caller's checks): every shard's events from item
     ``q[k]`` by ``serve_events`` (``n_rows`` rows from global index ``first_index``, the last
     ``last_row``; ``q[k]``: where it stopped, ``clo_n[k]`` the closures it left in its row of
@@ -631,9 +634,11 @@ def count_block(phases, slot, board, generation, shared, block, prev_row, start,
             nev[k] = scan_reversals(block, bounds[k], bounds[k + 1], prev_row, dirn, dscr, ev_at[k], ev_val[k],
                                     peak[k:k + 1])
             q[k] = 0
-            _fetch_add(shared, SCANS_DONE, 1)
-        wait_for(shared, SCANS_DONE, n_shards)
-        verdict = block_verdict(nev, peak, ev_at.shape[1], prev_row, start, max_abs)
+            if _fetch_add(shared, SCANS_DONE, 1) == n_shards - 1:     # the last scan: every shard's is done
+                _store_release(shared, VERDICT, 1 + block_verdict(nev, peak, ev_at.shape[1], prev_row, start,
+                                                                  max_abs))
+        wait_for(shared, VERDICT, 1)
+        verdict = _load_acquire(shared, VERDICT) - 1
         if verdict != ACCEPTED:
             return verdict
     if phases & COUNT:

@@ -335,7 +335,7 @@ class StreamingRainflow:
 
     def _run(self, phases, block, prev, start, n_rows, last_row, first_index, bound, work):
         """``_kernel.count_block`` of ``phases`` on the pool's threads; returns its verdict."""
-        args = (np.zeros(4, dtype=np.int64), block, prev, start, n_rows, last_row, first_index, bound, self._bounds,
+        args = (np.zeros(_kernel.SHARED_COUNTERS, dtype=np.int64), block, prev, start, n_rows, last_row, first_index, bound, self._bounds,
                 self._ev_at, self._ev_val, self._nev, self._peak, self._q, self._clo_n, self._dscr, self._pool_v,
                 self._pool_i, self._offset, self._cap, self._plen, self._top_v, self._top_i, self._dirn, self._v,
                 self._Y, self._start_i, self._counted, self._maxrng, self._half_at_start, self._keep,
