@@ -56,7 +56,7 @@ import numpy as np
 from bogie_bringup.fleet import synthetic
 from bogie_bringup.life_cli import stress_source
 from bogie_bringup.builtin_frame import builtin_hotspot_table
-from bogie_bringup.frame_life import hotspot_mask, missed_points
+from bogie_bringup.frame_life import SCREENING_TOLERANCE, hotspot_mask, missed_points
 from bogie_bringup.run_cli import default_config
 from bogie_fatigue.model_config import build_monitor
 from bogie_fatigue.rainflow import StreamingRainflow
@@ -169,21 +169,28 @@ def hotspots_of(table) -> np.ndarray:
 
 def screening_error(exact, screened, is_hotspot) -> str:
     """How the float32 screening's counts differ from the float64 ones over the frame: the
-    largest relative change of damage (with residue), the points whose cycle counts differ,
-    how many of the TOP most damaged points change rank, and the points the hotspot selection
-    missed (``frame_life.missed_points``) in each."""
+    largest relative change of damage (with residue) over all points and over those with at
+    least a tenth of the worst live hotspot's damage (where the missed flag is decided), the
+    points whose cycle counts differ, how many of the TOP most damaged points change rank, and
+    the points the hotspot selection missed (``frame_life.missed_points``) in float64 against
+    the float32 ones with the screening margin (missed, and undecided within it)."""
     a, b = exact.damage_with_residue, screened.damage_with_residue
     hit = a > 0
-    change = np.max(np.abs(b[hit] - a[hit]) / a[hit]) if hit.any() else 0.0
+    change = np.abs(b[hit] - a[hit]) / a[hit]
+    near = a[hit] >= a[is_hotspot].max() / 10
     top_a, top_b = np.argsort(-a, kind="stable")[:TOP], np.argsort(-b, kind="stable")[:TOP]
     moved = int(np.count_nonzero(top_a != top_b))
     cycles = int(np.count_nonzero(exact.cycles_counted != screened.cycles_counted))
-    missed = [missed_points(d, is_hotspot) for d in (a, b)]
-    same = "the same points" if np.array_equal(*missed) else "DIFFERENT points"
-    return (f"float32 screening against float64: damage moves by up to {change:.2e} relative ({hit.sum()} points "
-            f"with damage); {cycles} points count other cycles; {moved} of the {TOP} most damaged points change "
-            f"rank; missed by the {int(is_hotspot.sum())} hotspots: {missed[0].size} (float64) / {missed[1].size} "
-            f"(float32), {same}")
+    missed = missed_points(a, is_hotspot)
+    flagged = missed_points(b, is_hotspot, SCREENING_TOLERANCE)
+    undecided = missed_points(b, is_hotspot, SCREENING_TOLERANCE, undecided=True)
+    covered = "all of them" if np.isin(missed, np.concatenate([flagged, undecided])).all() else "NOT all of them"
+    return (f"float32 screening against float64: damage moves by up to {change.max(initial=0.0):.2e} relative "
+            f"over the {hit.sum()} points with damage, {change[near].max(initial=0.0):.2e} over the {near.sum()} with "
+            f"at least a tenth of the worst live hotspot's; {cycles} points count other cycles; {moved} of the {TOP} "
+            f"most damaged points change rank; missed by the {int(is_hotspot.sum())} hotspots: {missed.size} in "
+            f"float64; in float32 with the margin {SCREENING_TOLERANCE:.0e}: {flagged.size} missed + "
+            f"{undecided.size} undecided, {covered}")
 
 
 def main() -> None:

@@ -13,7 +13,11 @@ shell model the worse of its two fibres z1, z2):
 * ``element_id``: the FE element id.
 
 A point is *missed* when its damage exceeds the largest damage of the live hotspot set:
-the hotspots, chosen from unit loads, do not contain the worst point of this history.
+the hotspots, chosen from unit loads, do not contain the worst point of this history. A map
+counted by the float32 screening kernel (``--screening``, ``bogie_stress.superposed_rainflow``)
+compares with a margin (:data:`SCREENING_TOLERANCE`): missed is then above the worst live
+hotspot's damage by more than the margin, and the points within it either way are listed
+as undecided at that precision (count them in float64, without ``--screening``).
 
 Beside the VTU, a PNG of the same frame (:func:`write_picture`), drawn as the demo draws its
 life map (``report.plot_frame_life``): every element coloured by log10 of its remaining
@@ -31,6 +35,15 @@ import numpy as np
 #: Remaining lives [km] coloured up to this value (longer lives in the top colour): about 300
 #: years at 1,000 km a day, beyond any service life of a bogie frame.
 LIFE_CAP_KM = 1e8
+#: Relative margin on damage of the float32 screening map. bench_whole_frame measures how far its
+#: damages move from the float64 ones where the missed flag is decided (points with a tenth of
+#: the worst live hotspot's damage or more): 4e-7 relative on the built-in frame's track forces
+#: (0 of the 100 most damaged points change rank); over every point of a random plane-stress
+#: table, 1.5e-5 (the bogie_stress tests). This margin is several times the larger.
+SCREENING_TOLERANCE = 1e-4
+SCREENING_HELP = ("with --all-points: count the frame by the float32 screening kernel (about 1.5x faster; damage "
+                  f"within a few 1e-6 of float64 at the most damaged points; missed points flagged with a margin of "
+                  f"{SCREENING_TOLERANCE:.0e}, the undecided ones listed); the live hotspots stay float64")
 #: Radius [m] of the close-up view around the worst point.
 CLOSE_UP_M = 0.25
 #: Corner lists of the faces of each cell type (VTK corner order), for the picture.
@@ -46,14 +59,19 @@ def hotspot_mask(table, hotspot_table) -> np.ndarray:
     return np.array([(e, p) in live for e, p in zip(table.element_ids.tolist(), table.point_labels.tolist())])
 
 
-def missed_points(damage, is_hotspot) -> np.ndarray:
-    """Indices of the points whose damage exceeds every live hotspot's, worst first."""
+def missed_points(damage, is_hotspot, tolerance: float = 0.0, undecided: bool = False) -> np.ndarray:
+    """Indices of the points whose damage exceeds every live hotspot's by more than the relative
+    ``tolerance``, worst first; ``undecided``: instead, those of the other points within the
+    tolerance of it either way."""
     damage = np.asarray(damage, dtype=float)
     is_hotspot = np.asarray(is_hotspot, dtype=bool)
     if not is_hotspot.any() or is_hotspot.all():
         return np.zeros(0, dtype=np.int64)
     worst_live = damage[is_hotspot].max()
-    index = np.flatnonzero((damage > worst_live) & ~is_hotspot)
+    above = damage > worst_live * (1.0 + tolerance)
+    if undecided:
+        above = ~above & (damage >= worst_live * (1.0 - tolerance))
+    index = np.flatnonzero(above & ~is_hotspot)
     return index[np.argsort(-damage[index], kind="stable")]
 
 
@@ -81,21 +99,29 @@ def write_vtu(path, mesh, damage, max_range_pa, remaining_km, is_hotspot) -> Pat
     return path
 
 
-def missed_summary(damage, is_hotspot, names, top: int = 5) -> list[str]:
-    """Console lines on the points the hotspot selection missed (``names``: per point)."""
+def missed_summary(damage, is_hotspot, names, top: int = 5, tolerance: float = 0.0) -> list[str]:
+    """Console lines on the points the hotspot selection missed (``names``: per point; with a
+    ``tolerance``, :func:`missed_points`' margin, also the undecided points)."""
     damage = np.asarray(damage, dtype=float)
     is_hotspot = np.asarray(is_hotspot, dtype=bool)
     n_live = int(np.count_nonzero(is_hotspot))
     if n_live in (0, damage.size):
         return [f"every point is a hotspot here ({damage.size} points): nothing to compare"]
     worst_live = damage[is_hotspot].max()
-    missed = missed_points(damage, is_hotspot)
+    missed = missed_points(damage, is_hotspot, tolerance)
+    margin = f" by more than {tolerance:.0e} (the float32 screening's margin)" if tolerance else ""
+    undecided = missed_points(damage, is_hotspot, tolerance, undecided=True) if tolerance else missed[:0]
+    lines = [f"float32 screening: {undecided.size} points within {tolerance:.0e} of the worst live hotspot's damage "
+             f"are undecided at this precision (count them in float64, without --screening): "
+             + ", ".join(names[i] for i in undecided[:top]) + (" ..." if undecided.size > top else "")
+             ] if undecided.size else []
     if missed.size == 0:
         return [f"hotspot selection: no point of the {damage.size} exceeds the worst of the {n_live} live "
-                f"hotspots (D = {worst_live:.3e})"]
+                f"hotspots (D = {worst_live:.3e}){margin}"] + lines
     listed = ", ".join(f"{names[i]} (D = {damage[i]:.3e})" for i in missed[:top])
     return [f"MISSED BY THE HOTSPOT SELECTION: {missed.size} of {damage.size} points exceed the worst of the "
-            f"{n_live} live hotspots (D = {worst_live:.3e}): {listed}" + (" ..." if missed.size > top else "")]
+            f"{n_live} live hotspots (D = {worst_live:.3e}){margin}: {listed}"
+            + (" ..." if missed.size > top else "")] + lines
 
 
 def cell_faces(mesh) -> tuple[np.ndarray, np.ndarray]:
@@ -134,10 +160,11 @@ def write_picture(path, mesh, remaining_km, worst_point_m, title: str) -> Path:
 
 
 def frame_outputs(vtu, table, hotspot_table, damage, max_range_pa, remaining_km, mesh=None,
-                  title: str = "") -> list[str]:
+                  title: str = "", tolerance: float = 0.0) -> list[str]:
     """Write the VTU and the picture (the VTU's name with ``.png``) of ``table``'s points
     (``hotspot_table``: the live hotspots; ``mesh``: the table's, read if not given) and
-    return the summary lines: the missed points, then where the files are."""
+    return the summary lines: the missed points (``tolerance``: :func:`missed_summary`'s;
+    :data:`SCREENING_TOLERANCE` for a float32 screening map), then where the files are."""
     from bogie_stress.table_mesh import table_mesh
 
     mesh = table_mesh(table) if mesh is None else mesh
@@ -147,6 +174,6 @@ def frame_outputs(vtu, table, hotspot_table, damage, max_range_pa, remaining_km,
     names = [f"{e}:{p}" for e, p in zip(table.element_ids.tolist(), table.point_labels.tolist())]
     picture = write_picture(path.with_suffix(".png"), mesh, remaining_km, table.coordinates_m[worst],
                             f"{title or path.stem}: remaining life of every element (worst point {names[worst]})")
-    return missed_summary(damage, is_hotspot, names) + [f"whole frame: {path} (cell data damage, log10_life_km, "
-                                                        f"max_range_pa, is_hotspot; open in ParaView), "
-                                                        f"picture {picture}"]
+    return missed_summary(damage, is_hotspot, names, tolerance=tolerance) + [
+        f"whole frame: {path} (cell data damage, log10_life_km, max_range_pa, is_hotspot; open in ParaView), "
+        f"picture {picture}"]

@@ -38,6 +38,7 @@ from bogie_recording import bag_files, block_array, iter_records, read_messages
 
 from .builtin_frame import BUILTIN, DEFAULT_FE_DIR, builtin_hotspot_table
 from .damage_table import FIELDS, print_state
+from .frame_life import SCREENING_HELP, SCREENING_TOLERANCE
 from .graph import check_config
 from .methods import add_argument as add_method_argument
 from .methods import method_overrides
@@ -92,15 +93,16 @@ def stress_values(config: Path, method: str | None = None) -> dict:
 
 
 def stress_setup(config: Path, table_path: str | None = None, all_points: bool = False,
-                 method: str | None = None):
+                 method: str | None = None, precision: str = "float64"):
     """The stress node's :class:`~bogie_bringup.fleet.work.StressSetup` in ``config``: table
     file, points, measure (:func:`stress_source`) and its input rules (max_abs_force_n,
-    max_sequence_jump); ``setup.stage(threads)`` is its ForceStage."""
+    max_sequence_jump); ``setup.stage(threads)`` is its ForceStage (``precision``: float32 for
+    the whole frame's screening map)."""
     from .fleet.work import StressSetup
 
     values = stress_values(config, method)
     return StressSetup(*stress_source(config, table_path, all_points, method), values["max_abs_force_n"],
-                       values["max_sequence_jump"])
+                       values["max_sequence_jump"], precision)
 
 
 def stress_model(config: Path, table_path: str | None = None, all_points: bool = False,
@@ -129,7 +131,7 @@ def _topics_in(bag: str) -> list[str]:
 
 
 def accumulate(bag: str, config: Path, table_path: str | None = None, stress: bool = False,
-               all_points: bool = False, method: str | None = None):
+               all_points: bool = False, method: str | None = None, precision: str = "float64"):
     """Feed every block of the bag through stress (unless ``stress``) and fatigue (every point
     of the table with ``all_points``; the ``method`` preset laid over the configuration);
     returns (monitor, reading) as :func:`read_bag`."""
@@ -138,7 +140,9 @@ def accumulate(bag: str, config: Path, table_path: str | None = None, stress: bo
     if stress and (table_path or all_points):
         raise LifeInputError("--table and --all-points apply to force blocks; --stress reads the recorded stresses")
     monitor = fatigue_monitor(config, method)
-    stage = None if stress else stress_setup(config, table_path, all_points, method).stage(monitor.threads)
+    if precision != "float64" and not all_points:
+        raise LifeInputError("--screening applies to --all-points (the live hotspots are counted in float64)")
+    stage = None if stress else stress_setup(config, table_path, all_points, method, precision).stage(monitor.threads)
     return read_bag(bag, monitor, stage)
 
 
@@ -250,24 +254,24 @@ def state_of(monitor, reading=None) -> SimpleNamespace:
 
 
 def life(bag: str, config: Path | None = None, table_path: str | None = None, stress: bool = False,
-         all_points: bool = False, method: str | None = None):
+         all_points: bool = False, method: str | None = None, precision: str = "float64"):
     """State (see :func:`state_of`) of a bag's run under a configuration (default: the package's)
-    and a method preset (default: the configuration's own)."""
+    and a method preset (default: the configuration's own); ``precision``: of ``all_points``."""
     from .run_cli import default_config
 
     return state_of(*accumulate(str(bag), Path(config) if config else default_config(), table_path, stress,
-                                all_points, method))
+                                all_points, method, precision))
 
 
-def write_frame(state, config: Path, table_path: str | None, vtu: Path) -> list[str]:
+def write_frame(state, config: Path, table_path: str | None, vtu: Path, tolerance: float = 0.0) -> list[str]:
     """The whole frame's VTU and picture (``vtu`` with ``.png``) of an ``--all-points`` state
-    and the summary lines (:func:`bogie_bringup.frame_life.frame_outputs`)."""
+    and the summary lines (:func:`bogie_bringup.frame_life.frame_outputs`, its ``tolerance``)."""
     from .frame_life import frame_outputs
 
     table, _measure = stress_model(config, table_path, all_points=True)
     live, _measure = stress_model(config, table_path)
     return frame_outputs(vtu, table, live, state.damage_with_residue, state.max_range_pa, state.remaining_life_km,
-                         title=f"{Path(vtu).stem} ({state.distance_m / 1e3:.2f} km)")
+                         title=f"{Path(vtu).stem} ({state.distance_m / 1e3:.2f} km)", tolerance=tolerance)
 
 
 def cmd_life(args) -> int:
@@ -279,7 +283,8 @@ def cmd_life(args) -> int:
         hotspots = str(builtin_hotspot_table())  # a first build is announced, and not timed below
         table = None if args.all_points else hotspots
     started = time.perf_counter()
-    state = life(args.bag, config, table, args.stress, args.all_points, args.method)
+    state = life(args.bag, config, table, args.stress, args.all_points, args.method,
+                 "float32" if args.screening else "float64")
     wall_s = time.perf_counter() - started
     counts = dict(blocks_read=state.blocks_read, blocks_accepted=state.blocks_accepted,
                   blocks_rejected=state.blocks_rejected, sequence_gaps=state.sequence_gaps,
@@ -298,7 +303,7 @@ def cmd_life(args) -> int:
                 bag=str(args.bag), config=str(config), method=args.method, **counts)
     if args.all_points:
         vtu = Path(args.vtu or Path(DEFAULT_FRAME_DIR) / f"{Path(args.bag).name}.vtu")
-        for line in write_frame(state, config, args.table, vtu):
+        for line in write_frame(state, config, args.table, vtu, SCREENING_TOLERANCE if args.screening else 0.0):
             print(line, file=sys.stderr if args.json else sys.stdout)
     return 0
 
@@ -318,4 +323,5 @@ def register(subparsers) -> None:
     parser.add_argument("--all-points", action="store_true",
                         help="every point of the table, not only the hotspots; writes the frame's VTU and its picture")
     parser.add_argument("--vtu", help=f"VTU file of --all-points (default {DEFAULT_FRAME_DIR}/<bag name>.vtu)")
+    parser.add_argument("--screening", action="store_true", help=SCREENING_HELP)
     parser.set_defaults(func=cmd_life)

@@ -11,8 +11,8 @@ import yaml
 
 from bogie_common.hotspot_names import hotspot_names
 from bogie_bringup.fleet import synthetic
-from bogie_bringup.frame_life import missed_points
-from bogie_bringup.life_cli import life, write_frame
+from bogie_bringup.frame_life import SCREENING_TOLERANCE, missed_points
+from bogie_bringup.life_cli import LifeInputError, life, write_frame
 from bogie_stress import UnitStressTable
 from bogie_stress.table_mesh import geometry_file
 
@@ -83,6 +83,31 @@ def test_missed_points_are_those_above_every_hotspot():
     live = np.array([False, True, False, False, True, False])
     np.testing.assert_array_equal(missed_points(damage, live), [3, 5])
     assert missed_points(damage, np.ones(6, bool)).size == 0
+
+
+def test_missed_points_with_the_screening_margin_and_the_undecided_ones():
+    """A float32 screening map: missed only beyond the margin, the points within it either way undecided."""
+    damage = np.array([1.0, 1.0 + 1e-5, 1.0 - 1e-5, 1.001, 0.998, 1.0])
+    live = np.array([True, False, False, False, False, False])
+    np.testing.assert_array_equal(missed_points(damage, live), [3, 1])
+    np.testing.assert_array_equal(missed_points(damage, live, 1e-4), [3])
+    np.testing.assert_array_equal(missed_points(damage, live, 1e-4, undecided=True), [1, 5, 2])
+
+
+def test_all_points_float32_screening_is_near_the_float64_map(frame_run):
+    """``life(..., precision="float32")`` (``bogie life --all-points --screening``): the same cycles
+    at the hotspots' worst points, damage within 1e-4 relative of the float64 map where it matters
+    (a tenth of the worst live damage and more), and its summary flags with the margin."""
+    table, hotspots, config, bag, state, vtu, _lines = frame_run
+    screened = life(bag, config, all_points=True, precision="float32")
+    a, b = np.asarray(state.damage_with_residue), np.asarray(screened.damage_with_residue)
+    assert not np.array_equal(a, b)
+    near = a >= a.max() / 100
+    np.testing.assert_allclose(b[near], a[near], rtol=1e-4)
+    lines = write_frame(screened, config, None, vtu.with_name("screened.vtu"), SCREENING_TOLERANCE)
+    assert f"{SCREENING_TOLERANCE:.0e}" in lines[0]
+    with pytest.raises(LifeInputError, match="--all-points"):
+        life(bag, config, precision="float32")
 
 
 def test_geometry_of_a_renamed_partial_build_is_found(frame_run):

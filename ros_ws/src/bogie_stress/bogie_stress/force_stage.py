@@ -32,7 +32,8 @@ class ForceStage:
     """Checks and superposes force blocks on ``table`` (see the module docstring)."""
 
     def __init__(self, table, measure: str, max_abs_force_n: float = MAX_ABS_FORCE_N,
-                 tracker: SequenceTracker | None = None, threads: int | None = None, deferred: bool = False):
+                 tracker: SequenceTracker | None = None, threads: int | None = None, deferred: bool = False,
+                 precision: str = "float64"):
         if not max_abs_force_n > 0:
             raise ValueError(f"max_abs_force_n: must be > 0, got {max_abs_force_n}")
         self.table = table
@@ -42,6 +43,7 @@ class ForceStage:
         self.threads = threads  # of the superposition (None or 0: every core)
         # a lone block's stress of a tensor measure as a SuperposedStress (superpose_blocks)
         self.deferred = bool(deferred) and measure in TENSOR_MEASURES
+        self.precision = precision  # of a deferred block (SuperposedStress; float32: the screening map)
         self.blocks_accepted = 0
         self.blocks_rejected = 0
         self.last_rejection = ""
@@ -90,7 +92,7 @@ class ForceStage:
         :class:`~bogie_stress.superposed_rainflow.SuperposedStress`, for the fatigue monitor
         to count as it is superposed, never formed (the same bits)."""
         if self.deferred and len(forces) == 1:
-            return SuperposedStress(self.table, forces[0], self.measure, self.threads)
+            return SuperposedStress(self.table, forces[0], self.measure, self.threads, self.precision)
         if self.measure == THESIS_MEASURE:
             return np.concatenate([self.table.superpose(f, self.measure, self.threads) for f in forces])
         return self.table.superpose(forces[0] if len(forces) == 1 else np.concatenate(forces), self.measure,

@@ -30,7 +30,7 @@ import numba
 import numpy as np
 from bogie_fatigue._kernel import list_events, reversal, row_events, row_marks
 from numba import types
-from numba.extending import intrinsic
+from numba.extending import intrinsic, overload
 from numba.np.unsafe.ndarray import to_fixed_tuple
 
 from .superposition import TENSOR_MEASURES
@@ -124,6 +124,20 @@ def _wide_vectors_for_float32(typingctx, array):
             set.add(builder.function.attributes, '"prefer-vector-width"="512"')
         return context.get_dummy_value()
     return types.none(array), codegen
+
+
+def _nan_mark(x):
+    """Whether ``x`` is NaN, in compiled code: as a byte widened to int64 for float64 (the code
+    the float64 loop was tuned with), as a bool for float32 (a 64-bit value in the loop would
+    halve its float32 lanes)."""
+    raise NotImplementedError("compiled code only")
+
+
+@overload(_nan_mark, inline="always")
+def _nan_mark_of(x):
+    if x == types.float32:
+        return lambda x: x != x
+    return lambda x: np.uint8(x != x)
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
@@ -250,7 +264,7 @@ def _plane_signed_rows(ut, forces, channels, w, t0, prev, ds, ev_at, ev_val, nev
                 x = plane_signed_measure(channel_sum(ut, 0, f, jj), channel_sum(ut, nc, f, jj),
                                          channel_sum(ut, 2 * nc, f, jj))
                 marks[r, jj], ds[jj] = reversal(x, chunk[r, jj], ds[jj])
-                bad |= x != x
+                bad |= _nan_mark(x)
                 chunk[r + 1, jj] = x
             for jj in range(w if bad else 0):
                 if chunk[r + 1, jj] != chunk[r + 1, jj]:

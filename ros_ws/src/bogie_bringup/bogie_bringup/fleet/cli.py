@@ -17,6 +17,8 @@ import sys
 import time
 from pathlib import Path
 
+from ..frame_life import SCREENING_HELP, SCREENING_TOLERANCE
+
 DEFAULT_LEDGER = "build/fleet"
 
 
@@ -38,6 +40,7 @@ def register(subparsers) -> None:
     parser.add_argument("--all-points", action="store_true",
                         help="every point of the table, not only the hotspots; per bogie a frame VTU and its "
                              "picture in the ledger")
+    parser.add_argument("--screening", action="store_true", help=SCREENING_HELP)
     parser.set_defaults(func=cmd_fleet)
 
 
@@ -51,7 +54,9 @@ def cmd_fleet(args) -> int:
     if not inputs:
         raise ValueError("fleet: no bags given (bag folders, .mcap files, globs or --manifest)")
     config = Path(args.config) if args.config else default_config()
-    setup = stress_setup(config, args.table, args.all_points)
+    if args.screening and not args.all_points:
+        raise ValueError("fleet: --screening applies to --all-points (the live hotspots are counted in float64)")
+    setup = stress_setup(config, args.table, args.all_points, precision="float32" if args.screening else "float64")
     table = setup.table()                       # fails here, once, for a bad table
     monitor = fatigue_monitor(config)
     monitor.threads = 1                          # one worker process per core: no kernel threads
@@ -75,7 +80,8 @@ def cmd_fleet(args) -> int:
           f"({hours:.2f} h of running); this run: {wall_s:.1f} s, {len(result.errors)} bags left out")
     print_summary(rows, result.errors, args.top)
     if args.all_points:
-        print_frames(rows, table, stress_model(config, args.table)[0], ledger.dir)
+        print_frames(rows, table, stress_model(config, args.table)[0], ledger.dir,
+                     SCREENING_TOLERANCE if args.screening else 0.0)
     if result.curves:
         plot = ledger.dir / "damage_vs_distance.png"
         plot_curves(result.curves, plot)
@@ -109,10 +115,10 @@ def print_summary(rows: list[dict], errors: list, top: int) -> None:
         print(f"left out: {bag}: {reason}")
 
 
-def print_frames(rows: list[dict], table, hotspot_table, directory: Path) -> None:
+def print_frames(rows: list[dict], table, hotspot_table, directory: Path, tolerance: float = 0.0) -> None:
     """Per bogie of an ``--all-points`` ledger: its frame VTU ``frame_<bogie>.vtu``, the
     picture of its frame's remaining life ``frame_<bogie>.png`` and the points the live
-    hotspots missed (:mod:`bogie_bringup.frame_life`; the table's mesh read once)."""
+    hotspots missed (:mod:`bogie_bringup.frame_life`, its ``tolerance``; the table's mesh read once)."""
     import numpy as np
 
     from bogie_stress.table_mesh import table_mesh
@@ -131,7 +137,7 @@ def print_frames(rows: list[dict], table, hotspot_table, directory: Path) -> Non
         print(f"\n{unit}:")
         for line in frame_outputs(directory / f"frame_{file_name(unit)}.vtu", table, hotspot_table,
                                   column["d_with_residue"], column["max_range_pa"], column["remaining_km"], mesh,
-                                  title=f"bogie {unit} after {km:.1f} km"):
+                                  title=f"bogie {unit} after {km:.1f} km", tolerance=tolerance):
             print(f"  {line}")
 
 

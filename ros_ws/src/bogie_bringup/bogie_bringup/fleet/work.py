@@ -30,13 +30,15 @@ class StressSetup:
     """What the stress node would use: a table file, the points taken from it, the measure,
     and its input rules (plausibility bound of a force, largest sequence jump).
 
-    ``points`` empty: every point of the table (the whole frame)."""
+    ``points`` empty: every point of the table (the whole frame). ``precision``: ``float32``
+    counts it by the float32 screening kernel (``bogie_stress.superposed_rainflow``)."""
 
     table_path: str
     points: tuple = ()
     measure: str = "signed_von_mises"
     max_abs_force_n: float = MAX_ABS_FORCE_N
     max_sequence_jump: int = MAX_JUMP_BLOCKS
+    precision: str = "float64"
 
     def table(self):
         return _load_table(self.table_path, self.points)
@@ -48,7 +50,8 @@ class StressSetup:
         from bogie_stress.force_stage import ForceStage
 
         return ForceStage(self.table(), self.measure, self.max_abs_force_n,
-                          SequenceTracker(max_jump=self.max_sequence_jump), threads, deferred=True)
+                          SequenceTracker(max_jump=self.max_sequence_jump), threads, deferred=True,
+                          precision=self.precision)
 
     def digest(self) -> str:
         """SHA-256 of the table file, the points, the measure and the input rules: what the
@@ -56,6 +59,8 @@ class StressSetup:
         h = hashlib.sha256(file_digest(self.table_path).encode())
         h.update(repr((tuple(map(str, self.points)), self.measure, float(self.max_abs_force_n),
                        int(self.max_sequence_jump))).encode())
+        if self.precision != "float64":      # (float64 ledgers keep their digests)
+            h.update(self.precision.encode())
         return h.hexdigest()
 
 
