@@ -71,24 +71,32 @@ def call(executor, client, request, timeout_s=20.0, attempts=1):
     raise AssertionError(f"no answer from {client.srv_name}")
 
 
+def stress_peer(context, node):
+    """(peer node, executor spinning both, the peer's StressBlock publisher matched with the node,
+    the diagnostics the peer receives)."""
+    peer = rclpy.create_node("fatigue_test_peer", context=context)
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+    executor.add_node(peer)
+    pub = peer.create_publisher(bogie_msgs.StressBlock, "/bogie/stress", BLOCK_QOS)
+    diags = []
+    peer.create_subscription(DiagnosticArray, "/diagnostics", diags.append, 10)
+    assert spin_until(executor, lambda: pub.get_subscription_count() > 0)
+    return peer, executor, pub, diags
+
+
 def test_node_in_process(ros_context, tmp_path):
     ckpt = tmp_path / "fatigue.ckpt"
     node = FatigueNode(context=ros_context, parameter_overrides=[
         Parameter("checkpoint.path", value=str(ckpt)), Parameter("checkpoint.every_blocks", value=4),
         Parameter("publish_rate_hz", value=20.0), Parameter("damage.warn", value=1e-12),
         Parameter("sn.continuation", value="haibach")])
-    peer = rclpy.create_node("fatigue_test_peer", context=ros_context)
-    executor = SingleThreadedExecutor(context=ros_context)
-    executor.add_node(node)
-    executor.add_node(peer)
+    peer, executor, pub, diags = stress_peer(ros_context, node)
     try:
-        pub = peer.create_publisher(bogie_msgs.StressBlock, "/bogie/stress", BLOCK_QOS)
-        states, diags = [], []
+        states = []
         peer.create_subscription(bogie_msgs.FatigueState, "/bogie/fatigue_state", states.append, STATE_QOS)
-        peer.create_subscription(DiagnosticArray, "/diagnostics", diags.append, 10)
         get = peer.create_client(GetFatigueState, "/fatigue_node/get_state")
         reset = peer.create_client(ResetFatigue, "/fatigue_node/reset")
-        assert spin_until(executor, lambda: pub.get_subscription_count() > 0)
         bl = stress_blocks(10)
         for i, b in enumerate(bl):
             pub.publish(message(i, b))
@@ -136,15 +144,8 @@ def test_bytes_that_are_no_stress_block_are_refused_and_the_damage_is_unchanged(
     blocks around them give the library's damage bit for bit."""
     from rclpy.serialization import serialize_message
     node = FatigueNode(context=ros_context, parameter_overrides=[Parameter("sn.continuation", value="haibach")])
-    peer = rclpy.create_node("fatigue_bytes_peer", context=ros_context)
-    executor = SingleThreadedExecutor(context=ros_context)
-    executor.add_node(node)
-    executor.add_node(peer)
+    peer, executor, pub, diags = stress_peer(ros_context, node)
     try:
-        pub = peer.create_publisher(bogie_msgs.StressBlock, "/bogie/stress", BLOCK_QOS)
-        diags = []
-        peer.create_subscription(DiagnosticArray, "/diagnostics", diags.append, 10)
-        assert spin_until(executor, lambda: pub.get_subscription_count() > 0)
         bl = stress_blocks(3, seed=4)
         data = serialize_message(message(1, bl[1]))
         past_end = bytearray(data)

@@ -86,23 +86,24 @@ def _write(plan: list, message, out: _Writer) -> None:
             if length is None:
                 out.string(value)
                 continue
-            items = list(value)
-            if length < 0:
-                out.count(len(items))
-            elif len(items) != length:
-                raise CdrError(f"field {name}: {len(items)} strings for an array of {length}")
-            for item in items:
+            for item in _items(name, value, length, "strings", out):
                 out.string(item)
         elif length is None:
             _write(spec, value, out)
         else:
-            items = list(value)
-            if length < 0:
-                out.count(len(items))
-            elif len(items) != length:
-                raise CdrError(f"field {name}: {len(items)} messages for an array of {length}")
-            for item in items:
+            for item in _items(name, value, length, "messages", out):
                 _write(spec, item, out)
+
+
+def _items(name: str, value, length: int, what: str, out: _Writer) -> list:
+    """The items of a sequence (its count written) or of a fixed array (``length`` of them) of
+    strings or messages."""
+    items = list(value)
+    if length < 0:
+        out.count(len(items))
+    elif len(items) != length:
+        raise CdrError(f"field {name}: {len(items)} {what} for an array of {length}")
+    return items
 
 
 @functools.lru_cache(maxsize=64)
