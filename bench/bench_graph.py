@@ -596,16 +596,17 @@ def stage_costs(params: Path, log: Path, n_blocks: int = 30) -> list[tuple[str, 
         for block in out[1:]:
             fatigue._on_stress(block)
             t = time.perf_counter()
-            state = fatigue.state_message()
+            state = fatigue.state_bytes()   # what goes out after a block
             state_s += time.perf_counter() - t
         t2 = time.perf_counter()
         # the stress node publishes CDR bytes: rclpy's StressBlock of them for the wire rows
-        from bogie_msgs.msg import StressBlock
+        from bogie_msgs.msg import FatigueState, StressBlock
         from rclpy.serialization import deserialize_message
-        wire = wire_costs([deserialize_message(b, StressBlock) for b in out[1:]], [state] * n_blocks)
+        wire = wire_costs([deserialize_message(b, StressBlock) for b in out[1:]],
+                          [deserialize_message(state, FatigueState)] * n_blocks)
         costs = [("stress_node: superpose + StressBlock", (t1 - t0) / n_blocks),
                  ("fatigue_node: rainflow + Miner (accept)", (t2 - t1 - state_s) / n_blocks),
-                 ("fatigue_node: FatigueState message (after each block)", state_s / n_blocks),
+                 ("fatigue_node: FatigueState as CDR bytes (after each block)", state_s / n_blocks),
                  *wire]
         stress.destroy_node()
         fatigue.destroy_node()

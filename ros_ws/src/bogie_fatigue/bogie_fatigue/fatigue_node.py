@@ -54,6 +54,7 @@ from bogie_common.timers import steady_timer
 from bogie_msgs.msg import FatigueState, StressBlock
 from bogie_msgs.srv import GetFatigueState, ResetFatigue
 from bogie_recording.cdr import CdrError, decoder_for
+from bogie_recording.cdr_writer import encoder_for
 from bogie_recording.message_definitions import full_message_definition
 from rclpy.node import Node
 
@@ -63,7 +64,8 @@ from .model_config import PARAMETERS as MODEL_PARAMETERS
 from .model_config import build_monitor
 from .monitor import ERROR, OK, WARN, BlockRejected
 
-STRESS_BLOCK = "bogie_msgs/msg/StressBlock"
+STRESS_BLOCK, FATIGUE_STATE = "bogie_msgs/msg/StressBlock", "bogie_msgs/msg/FatigueState"
+NO_IDS = np.zeros(0, dtype=np.uint32)   # element_ids of a state before the hotspots are known
 DIAGNOSTICS_PERIOD_S = 1.0
 KEEPALIVE_S = 1.0  # the state is republished at least this often without news
 CHECKPOINT_RETRY_S = 5.0  # after a failed checkpoint write
@@ -126,6 +128,7 @@ class FatigueNode(Node):
         self._state_pub = self.create_publisher(FatigueState, topics.FATIGUE_STATE, STATE_QOS)
         self._report = diagnostics.Diagnostics(self)
         self._decode_stress = decoder_for(full_message_definition(STRESS_BLOCK), STRESS_BLOCK)
+        self._encode_state = encoder_for(full_message_definition(FATIGUE_STATE), FATIGUE_STATE)
         self.create_subscription(StressBlock, topics.STRESS, self._on_stress, BLOCK_QOS, raw=True)
         self.create_service(GetFatigueState, "~/get_state", self._on_get_state)
         self.create_service(ResetFatigue, "~/reset", self._on_reset)
@@ -242,30 +245,44 @@ class FatigueNode(Node):
         return key, (msg.element_ids, *hotspot_names(msg))
 
     # ---------------------------------------------------------------- output
-    def state_message(self):
-        """The current FatigueState message."""
+    def state_fields(self) -> dict:
+        """The current FatigueState's fields by name (the state's arrays as numpy arrays; the
+        header as a mapping): what :meth:`state_message` holds and what is published."""
         mon = self.monitor
         snap = mon.snapshot()
+        sec, nanosec = divmod(mon.last_stamp_ns, 10 ** 9)
+        element_ids, points, labels = (NO_IDS, "", "") if mon.hotspots is None else self._identity_fields(mon.hotspots)
+        sn_curve, mean_stress_model = self.model.describe()
+        source, run_id, sequence = mon.last_block if mon.last_block is not None else ("", "", 0)
+        return {"header": {"stamp": {"sec": sec, "nanosec": nanosec}, "frame_id": getattr(self, "_frame_id", "")},
+                "element_ids": element_ids, "points_joined": points, "labels_joined": labels,
+                **{key: snap[key] for key in STATE_ARRAYS}, "sn_curve": sn_curve,
+                "mean_stress_model": mean_stress_model, "critical_damage": mon.critical_damage,
+                "critical_index": snap["critical_index"], "elapsed_s": mon.elapsed_s, "distance_m": mon.distance_m,
+                "last_source_name": source, "last_run_id": run_id, "last_sequence": sequence,
+                "blocks_accepted": mon.blocks_accepted, "blocks_rejected": mon.blocks_rejected,
+                "sequence_gaps": mon.sequence_gaps, "blocks_missing": mon.blocks_missing}
+
+    def state_message(self):
+        """The current FatigueState message (the services' answer)."""
+        fields = self.state_fields()
         msg = FatigueState()
-        msg.header.frame_id = getattr(self, "_frame_id", "")
-        msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(mon.last_stamp_ns, 10 ** 9)
-        if mon.hotspots is not None:
-            element_ids, msg.points_joined, msg.labels_joined = self._identity_fields(mon.hotspots)
-            set_array(msg, "element_ids", element_ids, "I")
+        header = fields.pop("header")
+        msg.header.frame_id = header["frame_id"]
+        msg.header.stamp.sec, msg.header.stamp.nanosec = header["stamp"]["sec"], header["stamp"]["nanosec"]
+        set_array(msg, "element_ids", fields.pop("element_ids"), "I")
         for key in STATE_ARRAYS:
-            set_array(msg, key, snap[key], "d")
-        msg.sn_curve, msg.mean_stress_model = self.model.describe()
-        msg.critical_damage = mon.critical_damage
-        msg.critical_index = snap["critical_index"]
-        msg.elapsed_s = mon.elapsed_s
-        msg.distance_m = mon.distance_m
-        if mon.last_block is not None:
-            msg.last_source_name, msg.last_run_id, msg.last_sequence = mon.last_block
-        msg.blocks_accepted = mon.blocks_accepted
-        msg.blocks_rejected = mon.blocks_rejected
-        msg.sequence_gaps = mon.sequence_gaps
-        msg.blocks_missing = mon.blocks_missing
+            set_array(msg, key, fields.pop(key), "d")
+        for key, value in fields.items():
+            setattr(msg, key, value)
         return msg
+
+    def state_bytes(self) -> bytes:
+        """The current FatigueState as its CDR bytes (``bogie_recording.cdr_writer``), what the
+        node publishes after a block: the same message as :meth:`state_message` without a rosidl
+        message built in Python, converted to C and serialised (0.3 of 0.8 ms per state of
+        1,000 hotspots, bench_graph "Work per block")."""
+        return self._encode_state(self.state_fields())
 
     def _identity_fields(self, hotspots):
         """(element_ids array, joined points, joined labels) of ``hotspots``, built once per
@@ -294,7 +311,7 @@ class FatigueNode(Node):
             self._last_publish = now
             self._news = False
             self._state_timer.reset()
-            self._state_pub.publish(self.state_message())
+            self._state_pub.publish(self.state_bytes())
 
     def _on_timer(self):
         self._publish_state_if_due()

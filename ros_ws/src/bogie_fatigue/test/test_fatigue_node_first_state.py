@@ -107,7 +107,12 @@ def test_a_block_held_back_by_the_rate_limit_goes_out_one_period_after_the_last_
     executor.add_node(node)
     published, ticks = [], []
     publish, on_timer = node._state_pub.publish, node._on_timer
-    node._state_pub.publish = lambda msg: (published.append((time.monotonic(), msg.last_sequence)), publish(msg))
+    from rclpy.serialization import deserialize_message
+
+    def recorded(data):   # the node publishes its state's CDR bytes
+        published.append((time.monotonic(), deserialize_message(data, bogie_msgs.FatigueState).last_sequence))
+        publish(data)
+    node._state_pub.publish = recorded
 
     def ticked():
         ticks.append(time.monotonic())
@@ -131,4 +136,23 @@ def test_a_block_held_back_by_the_rate_limit_goes_out_one_period_after_the_last_
         assert RATE_LIMIT_PERIOD_S <= t1 - sent < 1.5 * RATE_LIMIT_PERIOD_S, t1 - sent   # one period after the first state, not two
     finally:
         executor.shutdown()
+        node.destroy_node()
+
+
+def test_the_published_bytes_are_the_state_message(ros_context):
+    """What goes out after a block (``state_bytes``: the CDR writer's bytes) is, read back by
+    rclpy, the message the services answer with (``state_message``), field by field, before
+    the hotspots are known and after blocks."""
+    from rclpy.serialization import deserialize_message
+
+    node = FatigueNode(context=ros_context)
+    try:
+        for blocks in (0, 2):
+            for sequence in range(blocks):
+                node._on_stress(_block(sequence))
+            sent, expected = deserialize_message(node.state_bytes(), bogie_msgs.FatigueState), node.state_message()
+            for field in expected.get_fields_and_field_types():
+                assert getattr(sent, field) == getattr(expected, field), field
+            assert len(sent.element_ids) == (N_HOT if blocks else 0) and sent.last_sequence == blocks - 1 + (not blocks)
+    finally:
         node.destroy_node()
