@@ -335,12 +335,12 @@ class StreamingRainflow:
 
     def _run(self, phases, block, prev, start, n_rows, last_row, first_index, bound, work):
         """``_kernel.count_block`` of ``phases`` on the pool's threads; returns its verdict."""
-        args = (np.zeros(_kernel.SHARED_COUNTERS, dtype=np.int64), block, prev, start, n_rows, last_row, first_index, bound, self._bounds,
-                self._ev_at, self._ev_val, self._nev, self._peak, self._q, self._clo_n, self._dscr, self._pool_v,
-                self._pool_i, self._offset, self._cap, self._plen, self._top_v, self._top_i, self._dirn, self._v,
-                self._Y, self._start_i, self._counted, self._maxrng, self._half_at_start, self._keep,
-                self.record_cycles, self._clo_ch, self._clo_r, self._clo_m, self._clo_w, self._clo_s, self._clo_i,
-                self._damage_here, self._m, self._dsum, self._dcomp)
+        args = (np.zeros(_kernel.SHARED_COUNTERS, dtype=np.int64), block, prev, start, n_rows, last_row,
+                first_index, bound, self._bounds, self._ev_at, self._ev_val, self._nev, self._peak, self._q,
+                self._clo_n, self._dscr, self._pool_v, self._pool_i, self._offset, self._cap, self._plen,
+                self._top_v, self._top_i, self._dirn, self._v, self._Y, self._start_i, self._counted, self._maxrng,
+                self._half_at_start, self._keep, self.record_cycles, self._clo_ch, self._clo_r, self._clo_m,
+                self._clo_w, self._clo_s, self._clo_i, self._damage_here, self._m, self._dsum, self._dcomp)
 
         def job(slot, board, generation):
             return _kernel.count_block(phases, slot, board, generation, *args)
