@@ -102,7 +102,8 @@ def test_no_state_without_hotspots_until_the_first_block_and_an_empty_one_on_res
 
 
 def test_a_block_held_back_by_the_rate_limit_goes_out_one_period_after_the_last_state(ros_context):
-    node = FatigueNode(context=ros_context, parameter_overrides=[Parameter("publish_rate_hz", value=1 / RATE_LIMIT_PERIOD_S)])
+    node = FatigueNode(context=ros_context,
+                       parameter_overrides=[Parameter("publish_rate_hz", value=1 / RATE_LIMIT_PERIOD_S)])
     executor = SingleThreadedExecutor(context=ros_context)
     executor.add_node(node)
     published, ticks = [], []
@@ -133,7 +134,8 @@ def test_a_block_held_back_by_the_rate_limit_goes_out_one_period_after_the_last_
         assert spin_until(executor, lambda: len(published) >= 2, 10.0)
         (t1, seq) = published[1]
         assert seq == 1
-        assert RATE_LIMIT_PERIOD_S <= t1 - sent < 1.5 * RATE_LIMIT_PERIOD_S, t1 - sent   # one period after the first state, not two
+        # one period after the first state, not two
+        assert RATE_LIMIT_PERIOD_S <= t1 - sent < 1.5 * RATE_LIMIT_PERIOD_S, t1 - sent
     finally:
         executor.shutdown()
         node.destroy_node()
