@@ -20,7 +20,7 @@
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
-  <!-- pip-only (no rosdep key): distributed mcap meshio pyarrow -->
+  <!-- pip-only (no rosdep key): dask distributed mcap meshio pyarrow -->
 
   <test_depend>python3-pytest</test_depend>
 
