@@ -46,7 +46,9 @@ DAMAGING_SN, so equal damages are not equal zeros).  Printed side by side:
 * at the end, every target with its figure and met / NOT met.
 
 Cluster start-up, each worker's warm-up (one bag counted: imports, table, compiled
-kernels) and bag writing are not timed.  The 2 cores of the machine may be shared:
+kernels), the first fleet job of each cluster (one bag: the client's and scheduler's
+first graph, the client's kernels loaded to unpickle a count; ~0.5 s of wall clock on a
+fresh process) and bag writing are not timed.  The 2 cores of the machine may be shared:
 figures are noisy, so ``os.getloadavg()`` is printed with them.  Targets are reported
 as met or not, never asserted.
 
@@ -219,6 +221,7 @@ def fleet_run(workers: int, inputs: list[str], setup: StressSetup, monitor, warm
     with make_cluster(workers) as client:
         prepare_workers(client, setup, monitor)         # the worker plugin: allocator, profiler, warm kernels
         client.run(_warm_up, setup, monitor, warm_bag)   # and one real bag: untimed
+        run(client, [warm_bag], setup, monitor, ledger=None, curves=False)   # the client's first job: untimed
         cpu0 = client.run(_cpu_s)
         started = time.perf_counter()
         result = run(client, inputs, setup, monitor, ledger=None, curves=False)
