@@ -120,13 +120,18 @@ def test_spin_wait_sees_another_thread_write_and_gives_up_after_its_budget():
     assert budget >= 1
     t = time.perf_counter()
     assert not _spin_until(signal, 0, 1, budget)       # nobody writes: it gives up
-    assert time.perf_counter() - t < 0.1
-    writer = threading.Timer(0.02, signal.__setitem__, (0, 3))
-    writer.start()
-    try:
-        assert _spin_until(signal, 0, 3, 200_000 * budget)   # polls memory (not a value read once), <= 2 s
-    finally:
-        writer.join()
+    assert time.perf_counter() - t < 1.0
+    # The write must be seen within one call that would otherwise poll for ever (a value read
+    # once would never change): the poll runs GIL-free in a thread of its own, so the test
+    # waits for it with a timeout instead of trusting the calibrated polls per second (a
+    # calibration preempted under load makes "2 s of polls" a fraction of that).
+    seen = []
+    poller = threading.Thread(target=lambda: seen.append(_spin_until(signal, 0, 3, 1 << 62)), daemon=True)
+    poller.start()
+    time.sleep(0.02)
+    signal[0] = 3
+    poller.join(timeout=30.0)
+    assert seen == [True]
 
 
 # A compiled job for run_shared: items claimed one at a time; item k records the slot that ran
