@@ -362,6 +362,11 @@ class DashboardState:
         [Pa], window i starting at ``stamp_s + i * window_period_s``, of which only the traced
         hotspots' columns are read. ``stream``: the message's (run_id, sequence)."""
         view = self._view(bogie)
+        if view.traced is None and view.pending is not None:
+            # the first envelopes come before the first state is read: read it now, or the
+            # traced columns stay the first ones until the page's timer (a short run can end
+            # before it ticks, and the critical hotspot would never be traced)
+            self.settle()
         columns = view.stress_columns
         if columns is None or not columns.same(element_ids, points, labels):
             columns = _StressColumns(element_ids, points, labels)

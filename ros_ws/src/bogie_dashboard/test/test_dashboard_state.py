@@ -202,6 +202,22 @@ def test_offered_states_are_counted_on_arrival_and_only_the_newest_is_read():
         plain.offer_fatigue(lambda: summary(critical_index=7))
         plain.settle()
 
+def test_an_envelope_after_a_state_offered_but_not_yet_read_traces_that_states_critical_hotspot():
+    """The first envelopes come before the first state is read (a state is read at the page's
+    rate): an envelope that finds a state offered and no traced hotspots reads it first, so the
+    critical hotspot (22/z1, the envelope's last column) is traced from then on, also in a run
+    that ends before the page's timer ticks (tests/test_graph_dashboard.py)."""
+    state = DashboardState(window_s=1.0, n_buckets=10, trace_hotspots=1)
+    ids, points, labels = [11, 33, 22], ["centroid", "corner:9", "z1"], ["weld A", "weld C", "weld B"]
+    low, high = np.zeros((5, 3)), np.tile([1e6, 2e6, 5e7], (5, 1))
+    state.add_stress_envelope(0.0, 0.05, ids, points, labels, "signed_von_mises", low, high)  # no state yet
+    state.offer_fatigue(summary)
+    state.add_stress_envelope(0.25, 0.05, ids, points, labels, "signed_von_mises", low, high)
+    stress = state.snapshot()["stress"]
+    assert stress is not None and stress["key"] == "22/z1"
+    assert np.nanmax(np.array(stress["max_pa"], dtype=float)) == 5e7
+
+
 def test_stress_trace_is_the_critical_hotspots_column_found_by_identity():
     state = DashboardState(window_s=1.0, n_buckets=10)
     # Columns in another order than the fatigue arrays: the critical one (22/z1) is column 0.
